@@ -1,0 +1,3 @@
+"""swarmtopo: topological maps from the uncertain odometry logs of a stochastic robot swarm."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,266 @@
+"""Loading and validating domains: shapes YAML files, ROS map_server maps and presets."""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+from numbers import Real
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+import yaml
+
+from ..errors import DomainError
+from ._model import Circle, Domain, Obstacle, Polygon, RasterMap, Rectangle
+
+__all__ = ["load_domain", "list_presets", "preset_path", "parse_shapes", "parse_map_server"]
+
+_SHAPES_KEYS = {"name", "width", "height", "obstacles"}
+_SHAPES_REQUIRED = ("width", "height", "obstacles")
+_MAP_SERVER_KEYS = {"image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode"}
+_MAP_SERVER_REQUIRED = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
+_MODES = ("trinary", "scale", "raw")
+
+
+def list_presets() -> dict[str, str]:
+    """Built-in presets: ``{name: one-line description}``, sorted by name."""
+    out = {}
+    for entry in sorted(resources.files("swarmtopo").joinpath("presets").iterdir(), key=lambda p: p.name):
+        if entry.name.endswith(".yaml"):
+            text = entry.read_text(encoding="utf-8")
+            first = text.splitlines()[0] if text else ""
+            out[entry.name[:-5]] = first.lstrip("# ").strip() if first.startswith("#") else ""
+    return out
+
+
+def preset_path(name: str) -> Path:
+    """Path of the preset file called `name` (raises DomainError if there is none)."""
+    entry = resources.files("swarmtopo").joinpath("presets", f"{name}.yaml")
+    if not entry.is_file():
+        raise DomainError(f"unknown preset {name!r}: expected one of {', '.join(list_presets())}")
+    return Path(str(entry))
+
+
+def load_domain(spec: str | Path) -> Domain:
+    """Load a domain from a preset name, a shapes YAML file or a map_server YAML file.
+
+    Parameters
+    ----------
+    spec : str or Path
+        A preset name (see :func:`list_presets`) or the path of a YAML file. A file with an
+        ``image`` key is read as a ROS map_server map, any other as a shapes domain.
+
+    Returns
+    -------
+    Domain
+
+    Raises
+    ------
+    DomainError
+        For a missing or unreadable file, malformed YAML, unknown keys, missing fields,
+        non-positive sizes, self-intersecting polygons, obstacles outside the domain, a missing
+        or unreadable image, or a map with no free cell. The message names the file and field.
+    """
+    text_spec = str(spec)
+    path = Path(text_spec)
+    if not path.suffix and not path.exists() and "/" not in text_spec:
+        p = preset_path(text_spec)
+        domain = _load_file(p)
+        return Domain(domain.name, domain.width, domain.height, domain.origin, domain.obstacles,
+                      domain.raster, f"preset:{text_spec}")
+    return _load_file(path)
+
+
+def _load_file(path: Path) -> Domain:
+    if not path.exists():
+        presets = ", ".join(list_presets())
+        raise DomainError(f"{path}: no such file (and not a preset name; presets are: {presets})")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise DomainError(f"{path}: cannot read domain file: {err}") from err
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark is not None else ""
+        raise DomainError(f"{path}:{where} malformed YAML: {getattr(err, 'problem', err)}") from err
+    if not isinstance(data, dict):
+        raise DomainError(f"{path}: expected a YAML mapping at the top level, got {type(data).__name__}")
+    if "image" in data:
+        return parse_map_server(data, path)
+    return parse_shapes(data, path)
+
+
+# --------------------------------------------------------------------------- shapes format
+
+
+def _number(value: Any, where: str, *, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(float(value)):
+        raise DomainError(f"{where}: expected a finite number, got {value!r}")
+    value = float(value)
+    if positive and value <= 0:
+        raise DomainError(f"{where}: expected a positive size in metres, got {value!r}")
+    return value
+
+
+def _point(value: Any, where: str) -> tuple[float, float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise DomainError(f"{where}: expected a point [x, y], got {value!r}")
+    return (_number(value[0], f"{where}[0]"), _number(value[1], f"{where}[1]"))
+
+
+def _check_keys(data: dict, allowed: set[str], required: tuple[str, ...], where: str) -> None:
+    unknown = sorted(set(map(str, data)) - allowed)
+    if unknown:
+        raise DomainError(f"{where}: unknown key(s) {', '.join(map(repr, unknown))}; allowed: {', '.join(sorted(allowed))}")
+    missing = [k for k in required if k not in data]
+    if missing:
+        raise DomainError(f"{where}: missing required field(s) {', '.join(map(repr, missing))}")
+
+
+def _obstacle(item: Any, where: str) -> Obstacle:
+    if not isinstance(item, dict) or len(item) != 1:
+        raise DomainError(f"{where}: expected a mapping with exactly one of 'rectangle', 'circle', 'polygon', got {item!r}")
+    (kind, value), = item.items()
+    if kind == "rectangle":
+        if not isinstance(value, (list, tuple)) or len(value) != 4:
+            raise DomainError(f"{where}.rectangle: expected [xmin, ymin, xmax, ymax], got {value!r}")
+        xmin, ymin, xmax, ymax = (_number(v, f"{where}.rectangle[{i}]") for i, v in enumerate(value))
+        if xmax <= xmin or ymax <= ymin:
+            raise DomainError(f"{where}.rectangle: expected xmin < xmax and ymin < ymax (a positive size), got {list(value)!r}")
+        return Rectangle(xmin, ymin, xmax, ymax)
+    if kind == "circle":
+        if not isinstance(value, dict):
+            raise DomainError(f"{where}.circle: expected {{center: [x, y], radius: r}}, got {value!r}")
+        _check_keys(value, {"center", "radius"}, ("center", "radius"), f"{where}.circle")
+        cx, cy = _point(value["center"], f"{where}.circle.center")
+        return Circle(cx, cy, _number(value["radius"], f"{where}.circle.radius", positive=True))
+    if kind == "polygon":
+        if not isinstance(value, (list, tuple)) or len(value) < 3:
+            raise DomainError(f"{where}.polygon: expected a list of at least 3 vertices [[x, y], ...], got {value!r}")
+        vertices = tuple(_point(v, f"{where}.polygon[{i}]") for i, v in enumerate(value))
+        poly = Polygon(vertices)
+        geom = poly.geometry
+        if not geom.is_valid:
+            reason = shapely.is_valid_reason(geom)
+            raise DomainError(f"{where}.polygon: expected a simple polygon, but it is self-intersecting or degenerate ({reason})")
+        if geom.area <= 0:
+            raise DomainError(f"{where}.polygon: expected a polygon of positive area, got area {geom.area}")
+        return poly
+    raise DomainError(f"{where}: unknown obstacle type {kind!r}; expected 'rectangle', 'circle' or 'polygon'")
+
+
+def parse_shapes(data: dict, path: Path | str = "<domain>") -> Domain:
+    """Build a :class:`Domain` from the parsed YAML mapping of a shapes file."""
+    _check_keys(data, _SHAPES_KEYS, _SHAPES_REQUIRED, f"{path}")
+    width = _number(data["width"], f"{path}: width", positive=True)
+    height = _number(data["height"], f"{path}: height", positive=True)
+    name = data.get("name", Path(str(path)).stem)
+    if not isinstance(name, str) or not name:
+        raise DomainError(f"{path}: name: expected a non-empty string, got {name!r}")
+    items = data["obstacles"] if data["obstacles"] is not None else []
+    if not isinstance(items, list):
+        raise DomainError(f"{path}: obstacles: expected a list, got {type(items).__name__}")
+    obstacles = tuple(_obstacle(item, f"{path}: obstacles[{i}]") for i, item in enumerate(items))
+    box = shapely.box(0.0, 0.0, width, height)
+    for i, obstacle in enumerate(obstacles):
+        outside = _outside(obstacle, width, height) if not isinstance(obstacle, Polygon) else not box.covers(obstacle.geometry)
+        if outside:
+            raise DomainError(
+                f"{path}: obstacles[{i}] ({obstacle.kind}) extends outside the domain [0, {width:g}] x [0, {height:g}]"
+            )
+    return Domain(name, width, height, (0.0, 0.0), obstacles, None, str(path))
+
+
+def _outside(obstacle: Rectangle | Circle, width: float, height: float) -> bool:
+    if isinstance(obstacle, Rectangle):
+        return obstacle.xmin < 0 or obstacle.ymin < 0 or obstacle.xmax > width or obstacle.ymax > height
+    r = obstacle.radius
+    return obstacle.cx - r < 0 or obstacle.cy - r < 0 or obstacle.cx + r > width or obstacle.cy + r > height
+
+
+# --------------------------------------------------------------------------- map_server format
+
+
+def parse_map_server(data: dict, path: Path | str) -> Domain:
+    """Build a :class:`Domain` from a ROS map_server YAML mapping (``image`` relative to `path`).
+
+    map_server conventions are followed exactly: image row 0 is the top of the map; ``origin``
+    is the pose of the lower-left pixel (the yaw must be 0); with ``negate: 0`` the occupancy
+    is ``p = (255 - value) / 255`` (``value / 255`` with ``negate: 1``); a pixel is occupied when
+    ``p > occupied_thresh`` and free when ``p < free_thresh`` (strict), unknown otherwise. In
+    ``raw`` mode the pixel value itself is the occupancy in percent. Colour images are averaged
+    over their colour channels, and a fully transparent pixel is unknown. Occupied and unknown
+    pixels are obstacles; the domain is the bounding box of the free pixels.
+    """
+    path = Path(path)
+    _check_keys(data, _MAP_SERVER_KEYS, _MAP_SERVER_REQUIRED, f"{path}")
+    resolution = _number(data["resolution"], f"{path}: resolution", positive=True)
+    origin = data["origin"]
+    if not isinstance(origin, (list, tuple)) or len(origin) not in (2, 3):
+        raise DomainError(f"{path}: origin: expected [x, y, yaw], got {origin!r}")
+    ox = _number(origin[0], f"{path}: origin[0]")
+    oy = _number(origin[1], f"{path}: origin[1]")
+    yaw = _number(origin[2], f"{path}: origin[2]") if len(origin) == 3 else 0.0
+    if yaw != 0.0:
+        raise DomainError(f"{path}: origin[2]: a rotated map (yaw {yaw}) is not supported; expected yaw 0")
+    negate = data["negate"]
+    if negate not in (0, 1) or isinstance(negate, float):
+        raise DomainError(f"{path}: negate: expected 0 or 1, got {negate!r}")
+    occ = _number(data["occupied_thresh"], f"{path}: occupied_thresh")
+    free_t = _number(data["free_thresh"], f"{path}: free_thresh")
+    if not (0.0 <= free_t <= occ <= 1.0):
+        raise DomainError(f"{path}: expected 0 <= free_thresh <= occupied_thresh <= 1, got free_thresh={free_t}, occupied_thresh={occ}")
+    mode = data.get("mode", "trinary")
+    if mode not in _MODES:
+        raise DomainError(f"{path}: mode: expected one of {', '.join(_MODES)}, got {mode!r}")
+    image = data["image"]
+    if not isinstance(image, str) or not image:
+        raise DomainError(f"{path}: image: expected a file name, got {image!r}")
+    image_path = Path(image) if Path(image).is_absolute() else path.parent / image
+    free_top_down = _read_free_pixels(image_path, negate=int(negate), free_thresh=free_t, mode=mode, yaml_path=path)
+    free = np.ascontiguousarray(free_top_down[::-1])  # row 0 = lowest y
+    if not free.any():
+        raise DomainError(f"{path}: the map has no free cell (no pixel with occupancy < free_thresh={free_t})")
+    rows = np.nonzero(free.any(axis=1))[0]
+    cols = np.nonzero(free.any(axis=0))[0]
+    x0 = ox + cols[0] * resolution
+    y0 = oy + rows[0] * resolution
+    width = (cols[-1] - cols[0] + 1) * resolution
+    height = (rows[-1] - rows[0] + 1) * resolution
+    raster = RasterMap(free, resolution, (ox, oy))
+    return Domain(path.stem, float(width), float(height), (float(x0), float(y0)), (), raster, str(path))
+
+
+def _read_free_pixels(image_path: Path, *, negate: int, free_thresh: float, mode: str, yaml_path: Path) -> np.ndarray:
+    from PIL import Image, UnidentifiedImageError
+
+    if not image_path.exists():
+        raise DomainError(f"{yaml_path}: image: file {str(image_path)!r} does not exist")
+    try:
+        with Image.open(image_path) as img:
+            img.load()
+            bands = img.getbands()
+            alpha = np.asarray(img.getchannel("A")) if "A" in bands else None
+            if img.mode in ("I;16", "I;16B", "I", "F"):
+                raise DomainError(f"{yaml_path}: image {str(image_path)!r}: expected an 8-bit image, got mode {img.mode}")
+            if img.mode == "P":
+                img = img.convert("RGBA" if alpha is None and "transparency" in img.info else "RGB")
+            colour = [b for b in img.getbands() if b in ("R", "G", "B", "L")]
+            arr = np.stack([np.asarray(img.getchannel(b), dtype=np.float64) for b in colour], axis=-1)
+    except DomainError:
+        raise
+    except (OSError, UnidentifiedImageError, ValueError) as err:
+        raise DomainError(f"{yaml_path}: image {str(image_path)!r} is unreadable: {err}") from err
+    value = arr.mean(axis=-1)
+    if mode == "raw":
+        p = value / 100.0
+    else:
+        p = value / 255.0 if negate else (255.0 - value) / 255.0
+    free = p < free_thresh
+    if alpha is not None:
+        free &= alpha > 0
+    return free

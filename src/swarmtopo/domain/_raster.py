@@ -1,0 +1,74 @@
+"""Rasterisation of a domain onto the shared grid: the one function every stage uses."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import DomainError
+from ..grid import Grid
+from ._model import Domain
+
+__all__ = ["OccupancyGrid", "rasterize", "domain_grid"]
+
+
+@dataclass(frozen=True, eq=False)
+class OccupancyGrid:
+    """An exact occupancy grid.
+
+    Attributes
+    ----------
+    occupied : (ny, nx) ndarray of bool
+        True where the cell centre lies in an obstacle or outside the domain box. Row 0 is the
+        lowest y.
+    grid : Grid
+        Resolution, origin and shape.
+    name : str
+        Name of the domain it was rasterised from.
+    """
+
+    occupied: np.ndarray
+    grid: Grid
+    name: str = ""
+
+    @property
+    def free(self) -> np.ndarray:
+        return ~self.occupied
+
+
+def domain_grid(domain: Domain, resolution: float | None = None) -> Grid:
+    """The grid of `domain` at `resolution` (default :attr:`Domain.default_resolution`).
+
+    It has ``ceil(width/h) x ceil(height/h)`` cells (1e-9 tolerance) and its lower-left corner
+    is the domain's lower-left corner.
+    """
+    h = domain.default_resolution if resolution is None else float(resolution)
+    if not (h > 0 and np.isfinite(h)):
+        raise DomainError(f"resolution: expected a positive number of metres, got {resolution!r}")
+    x0, y0 = domain.origin
+    return Grid.covering(x0, y0, domain.width, domain.height, h)
+
+
+def rasterize(domain: Domain, resolution: float | None = None) -> OccupancyGrid:
+    """Rasterise `domain`: a cell is an obstacle when its centre lies in an obstacle.
+
+    Parameters
+    ----------
+    domain : Domain
+    resolution : float, optional
+        Cell side in metres. Defaults to the domain's default (its own pixels for a map_server
+        map, cropped to the bounding box of its free pixels).
+
+    Returns
+    -------
+    OccupancyGrid
+        Cells whose centre is outside the domain box (the last row or column when the size is
+        not a multiple of `resolution`) count as occupied.
+    """
+    grid = domain_grid(domain, resolution)
+    xc, yc = grid.centers()
+    occupied = ~domain.is_free(xc, yc)
+    if occupied.all():
+        raise DomainError(f"{domain.source or domain.name}: no free cell at resolution {grid.resolution} m")
+    return OccupancyGrid(occupied, grid, domain.name)

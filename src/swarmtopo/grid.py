@@ -1,0 +1,127 @@
+"""The raster grid shared by every stage.
+
+Conventions (used by every later stage, never re-derived elsewhere):
+
+- cell ``(iy, ix)`` covers ``[x0 + ix*h, x0 + (ix+1)*h) x [y0 + iy*h, y0 + (iy+1)*h)``;
+- row 0 is the lowest y (arrays are indexed ``[iy, ix]``);
+- the number of cells along an axis of length ``L`` is ``ceil(L / h)`` up to a 1e-9 tolerance,
+  so a 2 m domain at 0.01 m has 200 cells.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ParameterError
+
+__all__ = ["Grid", "n_cells"]
+
+_TOL = 1e-9
+
+
+def n_cells(length: float, resolution: float) -> int:
+    """Number of cells of size `resolution` covering `length`: ``ceil(length/resolution)``.
+
+    A ratio within 1e-9 (relative) of an integer counts as that integer, so floating-point
+    noise in ``2.0 / 0.01`` does not add a sliver cell.
+    """
+    if not (resolution > 0 and math.isfinite(resolution)):
+        raise ParameterError(f"resolution must be a positive finite number of metres, got {resolution!r}")
+    if not (length > 0 and math.isfinite(length)):
+        raise ParameterError(f"length must be a positive finite number of metres, got {length!r}")
+    ratio = length / resolution
+    nearest = round(ratio)
+    if abs(ratio - nearest) <= _TOL * max(1.0, abs(ratio)):
+        return max(1, int(nearest))
+    return max(1, math.ceil(ratio))
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A uniform axis-aligned grid.
+
+    Attributes
+    ----------
+    resolution : float
+        Cell side ``h`` in metres.
+    origin : tuple of float
+        ``(x0, y0)``, the lower-left corner of cell ``(0, 0)``, in metres.
+    shape : tuple of int
+        ``(ny, nx)``, the number of rows (y) and columns (x).
+    """
+
+    resolution: float
+    origin: tuple[float, float]
+    shape: tuple[int, int]
+
+    def __post_init__(self) -> None:
+        if not (self.resolution > 0 and math.isfinite(self.resolution)):
+            raise ParameterError(f"grid resolution must be positive, got {self.resolution!r}")
+        if len(self.shape) != 2 or min(self.shape) < 1:
+            raise ParameterError(f"grid shape must be two positive ints (ny, nx), got {self.shape!r}")
+        object.__setattr__(self, "origin", (float(self.origin[0]), float(self.origin[1])))
+        object.__setattr__(self, "shape", (int(self.shape[0]), int(self.shape[1])))
+
+    @classmethod
+    def covering(cls, x0: float, y0: float, width: float, height: float, resolution: float) -> "Grid":
+        """The grid of `resolution` whose lower-left corner is ``(x0, y0)`` covering the box."""
+        return cls(resolution, (x0, y0), (n_cells(height, resolution), n_cells(width, resolution)))
+
+    @property
+    def ny(self) -> int:
+        return self.shape[0]
+
+    @property
+    def nx(self) -> int:
+        return self.shape[1]
+
+    @property
+    def x_edges(self) -> np.ndarray:
+        """(nx+1,) float64 cell edges along x, metres."""
+        return self.origin[0] + self.resolution * np.arange(self.nx + 1, dtype=np.float64)
+
+    @property
+    def y_edges(self) -> np.ndarray:
+        """(ny+1,) float64 cell edges along y, metres."""
+        return self.origin[1] + self.resolution * np.arange(self.ny + 1, dtype=np.float64)
+
+    @property
+    def x_centers(self) -> np.ndarray:
+        """(nx,) float64 cell centres along x, metres."""
+        return self.origin[0] + self.resolution * (np.arange(self.nx, dtype=np.float64) + 0.5)
+
+    @property
+    def y_centers(self) -> np.ndarray:
+        """(ny,) float64 cell centres along y, metres."""
+        return self.origin[1] + self.resolution * (np.arange(self.ny, dtype=np.float64) + 0.5)
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """``(xmin, xmax, ymin, ymax)`` for ``matplotlib.imshow(..., origin="lower")``."""
+        x0, y0 = self.origin
+        return (x0, x0 + self.nx * self.resolution, y0, y0 + self.ny * self.resolution)
+
+    def centers(self) -> tuple[np.ndarray, np.ndarray]:
+        """Meshgrids ``(X, Y)`` of cell centres, each (ny, nx) float64, metres."""
+        return np.meshgrid(self.x_centers, self.y_centers)
+
+    def index_of(self, x: np.ndarray | float, y: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """Cell indices ``(iy, ix)`` (int64) of points; points outside get indices out of range."""
+        ix = np.floor((np.asarray(x, dtype=np.float64) - self.origin[0]) / self.resolution).astype(np.int64)
+        iy = np.floor((np.asarray(y, dtype=np.float64) - self.origin[1]) / self.resolution).astype(np.int64)
+        return iy, ix
+
+    def contains_index(self, iy: np.ndarray, ix: np.ndarray) -> np.ndarray:
+        """Boolean mask of indices that fall inside the grid."""
+        return (iy >= 0) & (iy < self.ny) & (ix >= 0) & (ix < self.nx)
+
+    def to_dict(self) -> dict:
+        """JSON form used in ``summary.json``: ``{resolution, origin: [x, y], shape: [ny, nx]}``."""
+        return {"resolution": self.resolution, "origin": list(self.origin), "shape": list(self.shape)}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Grid":
+        return cls(float(d["resolution"]), tuple(d["origin"]), tuple(d["shape"]))
