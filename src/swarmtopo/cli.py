@@ -284,7 +284,19 @@ def build_parser() -> argparse.ArgumentParser:
     _add_sim_options(p)
     _add_build_options(p)
     p.set_defaults(func=cmd_run)
+    _register_extra(sub)
     return parser
+
+
+# Modules under swarmtopo._cli that add further subcommands; each has ``register(subparsers)``.
+_EXTRA_COMMANDS: tuple[str, ...] = ()
+
+
+def _register_extra(sub: Any) -> None:
+    import importlib
+
+    for name in _EXTRA_COMMANDS:
+        importlib.import_module(f"swarmtopo._cli.{name}").register(sub)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
