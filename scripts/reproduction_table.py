@@ -1,0 +1,85 @@
+"""Reproduction table of the paper's simulations: N_O correct and delta_opt over 10 seeds.
+
+Runs every 2 m preset and ``arena`` at the default settings (50 robots, 160 s) for seeds
+0..9, in parallel over the available cores, and writes the table into README.md between the
+``<!-- REPRODUCTION:START -->`` and ``<!-- REPRODUCTION:END -->`` markers (or prints it with
+``--print``).
+
+    .venv/bin/python scripts/reproduction_table.py [--seeds 10] [--jobs N] [--print]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+PRESETS = ("square-1", "square-3", "square-4", "arena")
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def run_one(job: tuple[str, int, str]) -> dict:
+    from swarmtopo.domain import load_domain, rasterize
+    from swarmtopo.pipeline import BuildParams, build_map
+    from swarmtopo.segmentation import segment_occupancy
+    from swarmtopo.swarm import SimulationParams, simulate
+
+    name, seed, rescale = job
+    domain = load_domain(name)
+    t0 = time.perf_counter()
+    log = simulate(domain, SimulationParams(), rng=seed)
+    result = build_map(log, domain, BuildParams(rescale=rescale))
+    truth = segment_occupancy(rasterize(domain, result.grid.resolution).occupied).n_obstacles
+    return {"preset": name, "seed": seed, "rescale": rescale, "true": truth,
+            "n_obstacles": result.n_obstacles, "delta_opt": result.barcode.delta_opt,
+            "nees": log.nees(), "seconds": time.perf_counter() - t0}
+
+
+def table(rows: list[dict]) -> str:
+    lines = ["| preset | rescale | true N_O | N_O correct | delta_opt (mean ± sd) | N_O found per seed |",
+             "|---|---|---|---|---|---|"]
+    keys = sorted({(r["preset"], r["rescale"]) for r in rows}, key=lambda k: (PRESETS.index(k[0]), k[1]))
+    for preset, rescale in keys:
+        sel = [r for r in rows if r["preset"] == preset and r["rescale"] == rescale]
+        sel.sort(key=lambda r: r["seed"])
+        ok = sum(r["n_obstacles"] == r["true"] for r in sel)
+        d = np.array([r["delta_opt"] for r in sel])
+        found = " ".join(str(r["n_obstacles"]) for r in sel)
+        lines.append(f"| {preset} | {rescale} | {sel[0]['true']} | {ok}/{len(sel)} | "
+                     f"{d.mean():.3f} ± {d.std():.3f} | {found} |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--rescale", nargs="+", default=["quantile", "max"], choices=["quantile", "max"])
+    ap.add_argument("--print", action="store_true", help="print the table instead of editing README.md")
+    args = ap.parse_args()
+    jobs = [(p, s, r) for r in args.rescale for p in PRESETS for s in range(args.seeds)]
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        rows = list(pool.map(run_one, jobs))
+    text = table(rows)
+    nees = np.array([r["nees"] for r in rows])
+    text += (f"\n\nMean NEES of the recorded estimates over these runs: {nees.mean():.2f} "
+             f"(min {nees.min():.2f}, max {nees.max():.2f}; 2 is ideal).")
+    if args.print:
+        print(text)
+        return
+    readme = README.read_text()
+    block = f"<!-- REPRODUCTION:START -->\n{text}\n<!-- REPRODUCTION:END -->"
+    pattern = re.compile(r"<!-- REPRODUCTION:START -->.*?<!-- REPRODUCTION:END -->", re.S)
+    if not pattern.search(readme):
+        raise SystemExit("README.md has no <!-- REPRODUCTION:START --> ... <!-- REPRODUCTION:END --> block")
+    README.write_text(pattern.sub(lambda _: block, readme))
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
