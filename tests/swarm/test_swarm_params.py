@@ -1,0 +1,114 @@
+"""SimulationParams: paper defaults, (de)serialisation and validation errors."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from swarmtopo.domain import load_domain
+from swarmtopo.errors import ParameterError
+from swarmtopo.swarm import SimulationParams, simulate
+
+
+def test_defaults_follow_the_paper():
+    p = SimulationParams()
+    # Sec. V-A: 50 robots, 0.06 m sensing radius, v = 0.2 m/s, p_th = 0.2, 160 s.
+    assert (p.n_robots, p.sensing_radius, p.speed, p.p_turn, p.duration) == (50, 0.06, 0.2, 0.2, 160.0)
+    assert p.dt == 0.1 and p.record_interval == 1.0
+    assert p.motion_noise == pytest.approx(1e-5)  # 0.1 cm^2 per second of motion
+    assert p.n_steps == 1600 and p.record_every == 10 and p.n_records == 161
+
+
+def test_to_dict_is_json_and_round_trips():
+    p = SimulationParams(n_robots=7, dt=0.05, record_interval=0.5)
+    d = p.to_dict()
+    assert set(d) == {f.name for f in dataclasses.fields(SimulationParams)}
+    assert json.loads(json.dumps(d)) == d
+    assert isinstance(d["n_robots"], int) and all(isinstance(v, float) for k, v in d.items() if k != "n_robots")
+    assert SimulationParams.from_dict(d) == p
+    assert SimulationParams.from_dict({"n_robots": 3}).n_robots == 3
+
+
+def test_from_dict_rejects_unknown_keys():
+    with pytest.raises(ParameterError, match="unknown parameter.*'speeed'"):
+        SimulationParams.from_dict({"speeed": 1.0})
+
+
+def test_frozen():
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        SimulationParams().dt = 0.2  # type: ignore[misc]
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "pattern"),
+    [
+        ("dt", 0.0, r"dt: expected a positive number of seconds, got 0\.0"),
+        ("dt", -0.1, r"dt: expected a positive"),
+        ("dt", math.nan, r"dt: expected a positive"),
+        ("duration", 0.0, r"duration: expected a positive"),
+        ("duration", math.inf, r"duration: expected a positive"),
+        ("p_turn", -0.01, r"p_turn: expected a probability in \[0, 1\], got -0\.01"),
+        ("p_turn", 1.5, r"p_turn: expected a probability in \[0, 1\], got 1\.5"),
+        ("record_interval", 0.15, r"record_interval: expected a whole multiple of dt = 0\.1 s, got 0\.15"),
+        ("record_interval", 0.05, r"record_interval: expected a whole multiple of dt"),
+        ("record_interval", 0.0, r"record_interval: expected a positive"),
+        ("record_interval", 200.0, r"record_interval: expected at most duration"),
+        ("n_robots", 0, r"n_robots: expected a positive integer, got 0"),
+        ("n_robots", 2.5, r"n_robots: expected a positive integer, got 2\.5"),
+        ("n_robots", True, r"n_robots: expected a positive integer"),
+        ("speed", -0.2, r"speed: expected a non-negative"),
+        ("sensing_radius", -1.0, r"sensing_radius: expected a non-negative"),
+        ("motion_noise", -1e-5, r"motion_noise: expected a non-negative"),
+        ("compass_noise", 0.0, r"compass_noise: expected a positive"),
+        ("heading_noise", -1.0, r"heading_noise: expected a non-negative"),
+        ("encoder_noise", -0.1, r"encoder_noise: expected a non-negative"),
+        ("start_band", 0.0, r"start_band: expected a positive"),
+        ("speed", "fast", r"speed: expected a non-negative speed in m/s, got 'fast'"),
+    ],
+)
+def test_invalid_values_raise_parameter_error(field, value, pattern):
+    with pytest.raises(ParameterError, match=pattern):
+        SimulationParams(**{field: value})
+
+
+def test_dt_longer_than_duration():
+    with pytest.raises(ParameterError, match=r"dt: expected a step no longer than duration"):
+        SimulationParams(duration=0.05, dt=0.1, record_interval=0.1)
+
+
+def test_parameter_error_is_a_value_error():
+    with pytest.raises(ValueError):
+        SimulationParams(dt=-1.0)
+
+
+@pytest.mark.parametrize(("dt", "interval", "every"), [(0.1, 0.3, 3), (0.1, 0.7, 7), (0.01, 1.0, 100), (0.2, 0.2, 1)])
+def test_floating_point_multiples_are_accepted(dt, interval, every):
+    p = SimulationParams(dt=dt, record_interval=interval)
+    assert p.record_every == every
+
+
+def test_steps_and_records_for_durations_that_are_not_multiples():
+    p = SimulationParams(duration=10.55, dt=0.1, record_interval=1.0)
+    assert p.n_steps == 105 and p.n_records == 11
+    assert SimulationParams(duration=0.3, dt=0.1, record_interval=0.1).n_steps == 3
+
+
+def test_simulate_rejects_bad_arguments():
+    domain = load_domain("square-1")
+    short = SimulationParams(n_robots=2, duration=1.0)
+    with pytest.raises(ParameterError, match="rng: expected a numpy.random.Generator"):
+        simulate(domain, short, rng="seed")  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="rng: expected"):
+        simulate(domain, short, rng=-3)
+    with pytest.raises(ParameterError, match="rng: expected"):
+        simulate(domain, short, rng=1.5)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="progress: expected a callable"):
+        simulate(domain, short, rng=0, progress=3)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="params: expected SimulationParams"):
+        simulate(domain, {"n_robots": 2}, rng=0)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="domain: expected a Domain"):
+        simulate(np.zeros(3), short, rng=0)  # type: ignore[arg-type]
