@@ -39,6 +39,14 @@ def n_cells(length: float, resolution: float) -> int:
     return max(1, math.ceil(ratio))
 
 
+def _cell_index(offset: np.ndarray, resolution: float) -> np.ndarray:
+    """``floor(offset / resolution)`` with ratios within the n_cells tolerance of an integer snapped."""
+    ratio = offset / resolution
+    nearest = np.round(ratio)
+    on_edge = np.abs(ratio - nearest) <= _TOL * np.maximum(1.0, np.abs(ratio))
+    return np.where(on_edge, nearest, np.floor(ratio)).astype(np.int64)
+
+
 @dataclass(frozen=True)
 class Grid:
     """A uniform axis-aligned grid.
@@ -109,10 +117,14 @@ class Grid:
         return np.meshgrid(self.x_centers, self.y_centers)
 
     def index_of(self, x: np.ndarray | float, y: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-        """Cell indices ``(iy, ix)`` (int64) of points; points outside get indices out of range."""
-        ix = np.floor((np.asarray(x, dtype=np.float64) - self.origin[0]) / self.resolution).astype(np.int64)
-        iy = np.floor((np.asarray(y, dtype=np.float64) - self.origin[1]) / self.resolution).astype(np.int64)
-        return iy, ix
+        """Cell indices ``(iy, ix)`` (int64) of points; points outside get indices out of range.
+
+        A point within 1e-9 (relative, in cells, as in :func:`n_cells`) of a cell edge counts as
+        on that edge, so a cell's lower-left corner (``x0 + ix*h``, or the same value written in
+        decimal) falls in that cell despite floating-point noise in the division.
+        """
+        return (_cell_index(np.asarray(y, dtype=np.float64) - self.origin[1], self.resolution),
+                _cell_index(np.asarray(x, dtype=np.float64) - self.origin[0], self.resolution))
 
     def contains_index(self, iy: np.ndarray, ix: np.ndarray) -> np.ndarray:
         """Boolean mask of indices that fall inside the grid."""

@@ -17,6 +17,7 @@ from __future__ import annotations
 import io
 import json
 import math
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -248,6 +249,9 @@ def _read_csv(path: Path) -> RobotLog:
                     metadata = json.loads(body[len("swarmtopo "):])
                 except json.JSONDecodeError as err:
                     raise LogFormatError(f"{path}: line {lineno}: metadata comment is not valid JSON: {err.msg}") from err
+                if not isinstance(metadata, dict):
+                    raise LogFormatError(f"{path}: line {lineno}: metadata comment: expected a JSON object, "
+                                         f"got {type(metadata).__name__}")
             continue
         fields = [f.strip() for f in stripped.split(",")]
         if header is None:
@@ -293,16 +297,21 @@ def _first_data_line(text: str) -> int:
 
 def _read_npz(path: Path) -> RobotLog:
     try:
-        with np.load(path, allow_pickle=False) as data:
+        with open(path, "rb") as fh:
+            data = np.load(fh, allow_pickle=False)
+            if not isinstance(data, np.lib.npyio.NpzFile):
+                raise ValueError(f"expected an NPZ archive of columns, got a single {type(data).__name__}")
             files = set(data.files)
             cols = {name: data[name] for name in (*REQUIRED_COLUMNS, *TRUE_COLUMNS) if name in files}
             meta_raw = str(data["metadata"]) if "metadata" in files else "{}"
-    except (OSError, ValueError, EOFError) as err:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
         raise LogFormatError(f"{path}: not a readable NPZ log: {err}") from err
     try:
         metadata = json.loads(meta_raw)
     except json.JSONDecodeError as err:
         raise LogFormatError(f"{path}: field metadata: expected a JSON string: {err.msg}") from err
+    if not isinstance(metadata, dict):
+        raise LogFormatError(f"{path}: field metadata: expected a JSON object, got {type(metadata).__name__}")
     return _from_columns(cols, metadata, str(path), None)
 
 

@@ -243,13 +243,15 @@ def _read_free_pixels(image_path: Path, *, negate: int, free_thresh: float, mode
     try:
         with Image.open(image_path) as img:
             img.load()
-            bands = img.getbands()
-            alpha = np.asarray(img.getchannel("A")) if "A" in bands else None
             if img.mode in ("I;16", "I;16B", "I", "F"):
                 raise DomainError(f"{yaml_path}: image {str(image_path)!r}: expected an 8-bit image, got mode {img.mode}")
-            if img.mode == "P":
-                img = img.convert("RGBA" if alpha is None and "transparency" in img.info else "RGB")
-            colour = [b for b in img.getbands() if b in ("R", "G", "B", "L")]
+            if img.mode in ("P", "PA"):  # palette: transparency may come from the palette
+                img = img.convert("RGBA" if img.mode == "PA" or "transparency" in img.info else "RGB")
+            elif img.mode not in ("L", "LA", "RGB", "RGBA"):  # e.g. "1" (bilevel PBM/PNG)
+                img = img.convert("LA" if "A" in img.getbands() else "L")
+            bands = img.getbands()
+            alpha = np.asarray(img.getchannel("A")) if "A" in bands else None
+            colour = [b for b in bands if b in ("R", "G", "B", "L")]
             arr = np.stack([np.asarray(img.getchannel(b), dtype=np.float64) for b in colour], axis=-1)
     except DomainError:
         raise

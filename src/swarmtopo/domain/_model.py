@@ -11,6 +11,8 @@ from shapely.geometry import Point
 from shapely.geometry import Polygon as ShapelyPolygon
 from shapely.geometry.base import BaseGeometry
 
+from ..grid import Grid
+
 __all__ = ["Rectangle", "Circle", "Polygon", "Obstacle", "RasterMap", "Domain", "nice_resolution"]
 
 
@@ -101,10 +103,9 @@ class RasterMap:
     origin: tuple[float, float]
 
     def free_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        ix = np.floor((x - self.origin[0]) / self.resolution).astype(np.int64)
-        iy = np.floor((y - self.origin[1]) / self.resolution).astype(np.int64)
-        h, w = self.free.shape
-        inside = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
+        pixels = Grid(self.resolution, self.origin, self.free.shape)
+        iy, ix = pixels.index_of(x, y)
+        inside = pixels.contains_index(iy, ix)
         out = np.zeros(np.shape(x), dtype=bool)
         out[inside] = self.free[iy[inside], ix[inside]]
         return out
