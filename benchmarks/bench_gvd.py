@@ -1,0 +1,140 @@
+"""Benchmark of the AGVD stage (wave propagation, paper Sec. IV-A3 and IV-B4).
+
+Times the compiled (numba) vector-propagation wave of :func:`swarmtopo.gvd.wave_propagation`
+against ``swarmtopo.gvd._wave_python``, the same algorithm in plain Python with ``heapq``, on
+the ``large`` preset (20 m x 20 m, seven obstacles) rasterised to 200^2, 1000^2 and 2000^2
+cells. Both waves return identical labels and distances (checked). Also reported: the whole
+stage (wave, marking, hole filling, thinning, connection and checks) for both methods.
+
+Run ``python benchmarks/bench_gvd.py`` (``--quick`` for 200^2 only, ``--no-python`` to skip the
+baseline). The functions are reusable from ``benchmarks/bench_pipeline.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from scipy import ndimage
+
+from swarmtopo import gvd
+from swarmtopo.grid import Grid
+
+
+def time_call_cpu(fn: Callable[[], Any], *, repeat: int = 1) -> tuple[float, float, Any]:
+    """Best wall time and best process CPU time (s) over `repeat` calls, and the last result."""
+    best_wall = best_cpu = float("inf")
+    out = None
+    for _ in range(repeat):
+        c0 = time.process_time()
+        t0 = time.perf_counter()
+        out = fn()
+        best_wall = min(best_wall, time.perf_counter() - t0)
+        best_cpu = min(best_cpu, time.process_time() - c0)
+    return best_wall, best_cpu, out
+
+
+def _segment(occupied: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Obstacle labels and boundaries of an exact occupancy grid (stage 2 on p_free in {0, 1})."""
+    try:
+        from swarmtopo.segmentation import segment_occupancy
+    except ImportError:  # pragma: no cover - stage 2 not installed
+        cross = ndimage.generate_binary_structure(2, 1)
+        comp, n = ndimage.label(occupied, structure=cross)
+        edge = np.unique(np.concatenate([comp[0], comp[-1], comp[:, 0], comp[:, -1]]))
+        relabel = np.zeros(n + 1, dtype=np.int32)
+        interior = np.setdiff1d(np.arange(1, n + 1), edge)
+        relabel[interior] = np.arange(1, interior.size + 1)
+        relabel[edge[edge > 0]] = -1
+        labels = relabel[comp]
+        inner = ndimage.binary_erosion(occupied, structure=cross, border_value=0)
+        return labels, np.where(occupied & ~inner, labels, 0).astype(np.int32)
+    seg = segment_occupancy(occupied)
+    return seg.labels, seg.boundary
+
+
+def prepare(n: int, domain: str = "large") -> tuple[np.ndarray, np.ndarray, Grid]:
+    """Segmented exact occupancy of preset `domain` on an (about) n x n grid."""
+    from swarmtopo.domain import load_domain, rasterize
+
+    dom = load_domain(domain)
+    raster = rasterize(dom, max(dom.width, dom.height) / n)
+    labels, boundary = _segment(raster.occupied)
+    return labels, boundary, raster.grid
+
+
+def bench_size(n: int, *, python: bool = True, repeat: int = 1, domain: str = "large") -> dict[str, Any]:
+    """Time the waves and the whole stage on one map; returns a dict of seconds and checks.
+
+    ``ratio`` is the plain-Python wave wall time over the numba wave wall time (measured in the
+    same run), ``ratio_cpu`` the same with process CPU times.
+    """
+    labels, boundary, grid = prepare(n, domain)
+    n_o = int(labels.max(initial=0))
+    site = gvd._site_labels(labels, n_o)
+    kind = gvd._node_kinds(labels, boundary)
+    gvd._wave_euclid(kind, site, None)  # compile / load the cache outside the timing
+    wave_propagation = gvd.wave_propagation
+    row: dict[str, Any] = {"n": n, "cells": int(labels.size), "n_obstacles": n_o}
+    t, c, (lab, d2, _) = time_call_cpu(lambda: gvd._wave_euclid(kind, site, None), repeat=repeat)
+    row.update(wave_numba_s=t, wave_numba_cpu_s=c, ns_per_cell=1e9 * t / labels.size)
+    t, c, agvd = time_call_cpu(lambda: wave_propagation(labels, boundary, grid), repeat=repeat)
+    row.update(stage_s=t, stage_cpu_s=c, agvd_cells=int(agvd.mask.sum()), betti=gvd.betti_numbers(agvd.mask))
+    t, c, _lit = time_call_cpu(lambda: wave_propagation(labels, boundary, grid, method="literal"), repeat=repeat)
+    row.update(literal_s=t)
+    if python:
+        t, c, (lab_py, d2_py) = time_call_cpu(lambda: gvd._wave_python(kind, site), repeat=1)
+        row.update(wave_python_s=t, wave_python_cpu_s=c, ratio=t / row["wave_numba_s"],
+                   ratio_cpu=c / row["wave_numba_cpu_s"],
+                   same=bool(np.array_equal(lab, lab_py) and np.array_equal(d2, d2_py)))
+    return row
+
+
+HEADER = (f"{'cells':>10} {'numba wave s':>12} {'ns/cell':>8} {'python s':>9} {'ratio':>6} {'cpu ratio':>9} "
+          f"{'stage s':>8} {'literal s':>9} {'AGVD cells':>10} {'(b0, b1)':>9} same")
+
+
+def format_row(row: dict[str, Any]) -> str:
+    """One table line for a :func:`bench_size` result ('-' where the baseline was skipped)."""
+
+    def col(key: str, width: int, fmt: str) -> str:
+        return f"{row[key]:{width}{fmt}}" if key in row else f"{'-':>{width}}"
+
+    return " ".join([
+        f"{str(row['n']) + '^2':>10}",
+        col("wave_numba_s", 12, ".3f"),
+        col("ns_per_cell", 8, ".0f"),
+        col("wave_python_s", 9, ".2f"),
+        col("ratio", 6, ".1f"),
+        col("ratio_cpu", 9, ".1f"),
+        col("stage_s", 8, ".3f"),
+        col("literal_s", 9, ".3f"),
+        col("agvd_cells", 10, "d"),
+        f"{str(row['betti']):>9}",
+        str(row.get("same", "-")),
+    ])
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="200^2 only")
+    ap.add_argument("--no-python", action="store_true", help="skip the plain-Python baseline")
+    args = ap.parse_args(argv)
+    sizes = [(200, True), (1000, True), (2000, False)]  # (side, run the Python baseline)
+    if args.quick:
+        sizes = sizes[:1]
+    print(HEADER, flush=True)
+    for n, python in sizes:
+        row = bench_size(n, python=python and not args.no_python, repeat=5 if n <= 200 else 3)
+        print(format_row(row), flush=True)
+    print("ratio = plain-Python heapq wave / numba wave (wall time, same run); cpu ratio uses process "
+          "CPU time; stage = whole wave_propagation (euclidean); literal = method='literal'")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
