@@ -38,3 +38,10 @@ def shared_domains_dir() -> Path:
 def shared_maps_dir() -> Path:
     """``shared/maps``: real ROS map_server maps."""
     return _shared_subdir("maps")
+
+
+# Property tests must be reproducible in CI: derandomised examples, no deadline on a shared machine.
+from hypothesis import settings as _hyp_settings  # noqa: E402
+
+_hyp_settings.register_profile("swarmtopo", derandomize=True, deadline=None, print_blob=True)
+_hyp_settings.load_profile("swarmtopo")

@@ -404,6 +404,27 @@ def _repair(mask: np.ndarray, kind: np.ndarray, site: np.ndarray) -> np.ndarray:
     raise TopologyError("AGVD repair did not converge: the AGVD stays disconnected")
 
 
+def _seed_empty_regions(mask: np.ndarray, kind: np.ndarray, dist2: np.ndarray) -> None:
+    """Give every free region the GVD misses (one bounded by a single site) its deepest cell.
+
+    Such a pocket has no point equidistant from two sites, so the marked set is empty there;
+    its cell of maximum clearance (lowest flat index on ties) keeps the roadmap covering every
+    free region, as a one-cell component.
+    """
+    fcomp, n = ndimage.label(kind == _k.FREE, structure=_SQUARE)
+    if n == 0:
+        return
+    covered = np.zeros(n + 1, dtype=bool)
+    covered[np.unique(fcomp[mask])] = True
+    missing = np.nonzero(~covered[1:])[0] + 1
+    if missing.size == 0:
+        return
+    depth = dist2.reshape(mask.shape).astype(np.float64)
+    for region in missing:
+        cells = np.flatnonzero(fcomp == region)
+        mask.flat[cells[np.argmax(depth.flat[cells])]] = True
+
+
 def _verify(mask: np.ndarray, kind: np.ndarray, site: np.ndarray, n_o: int) -> None:
     """Raise TopologyError unless the padded mask has the topology the stage promises."""
     if (mask & (kind != _k.FREE)).any():
@@ -488,6 +509,7 @@ def wave_propagation(obstacles: np.ndarray, boundary: np.ndarray, grid: Grid, *,
         marked = np.zeros(py * px, dtype=np.uint8)
         _k.mark_pairs(kind.ravel(), label, src, py, px, marked)
         mask = _repair(marked.view(bool).reshape(py, px), kind, site)
+        _seed_empty_regions(mask, kind, dist2)
         _verify(mask, kind, site, n_o)
         dist = np.sqrt(dist2.astype(np.float64)) * h
         reached = dist2 < _k.INF32

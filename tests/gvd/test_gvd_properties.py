@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
 
@@ -373,6 +373,8 @@ rect_st = st.tuples(st.just("rect"), st.floats(0, 1), st.floats(0, 1), st.intege
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# A free pocket bounded by a single wall site: no cell is equidistant from two sites.
+@example(shape=(8, 8), shapes=[("disc", 0.0, 0.5, 4.0), ("disc", 1.0, 0.0, 8.0)])
 @given(shape=shape_st, shapes=st.lists(st.one_of(disc_st, rect_st), max_size=7))
 def test_random_maps_properties(shape, shapes):
     ny, nx = shape
