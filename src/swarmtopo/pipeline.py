@@ -240,6 +240,8 @@ def write_outputs(result: MapResult, out_dir: str | Path, *, figures: bool = Tru
         )
 
     atomic_write(out / "maps.npz", write_npz, binary=True)
+    from .topomap import write_topomap
+    write_topomap(result, out)  # topomap.graphml, topomap.json, topomap.geojson
     if figures:
         write_figures(result, out / "figures")
     summary = result.summary()

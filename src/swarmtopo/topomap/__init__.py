@@ -1,0 +1,68 @@
+"""The topological map as a graph: roadmap construction, pruning, export and planning.
+
+The AGVD cell set becomes a :class:`networkx.MultiGraph` whose nodes are the junctions and
+endpoints of the set and whose edges are the chains of cells between them, stored as polylines
+in metres with their length and clearance. Since the AGVD has one hole per obstacle, the graph's
+cycle rank ``E - V + C`` equals the number of obstacles ``N_O``, and its simple paths between two
+points give the distinct ways around the obstacles (paper Sec. I: "since GVDs are graphs,
+standard graph search algorithms can be used for planning").
+
+Public names::
+
+    TopoMap                         # graph + map; .load(OUT), .plan(...), .plot(ax=None)
+    build_graph(agvd, obstacles, grid)  -> MultiGraph
+    prune(graph, *, min_length=0, corner_spurs=True)
+    cycle_rank(graph), graph_cells(graph), betti_1(mask)
+    ClearanceField(occupied, grid)  # exact clearance (the collision check)
+    PlannedPath, PlanResult         # planning results
+    obstacle_rays, signature, reduce_word, crossings   # homotopy signatures
+    write_graph_files, read_graph, graph_to_json, graph_from_json, graph_to_geojson,
+    graph_from_geojson, write_graphml, read_graphml, write_topomap
+"""
+
+from ._clearance import ClearanceField
+from ._export import (
+    FILE_NAMES,
+    graph_from_geojson,
+    graph_from_json,
+    graph_to_geojson,
+    graph_to_json,
+    read_graph,
+    read_graphml,
+    write_graph_files,
+    write_graphml,
+)
+from ._graph import betti_1, build_graph, cycle_rank, edge_polyline, graph_cells
+from ._homotopy import Rays, crossings, obstacle_rays, reduce_word, signature
+from ._plan import PlannedPath, PlanResult
+from ._prune import prune, spurs
+from ._topomap import TopoMap, write_topomap
+
+__all__ = [
+    "ClearanceField",
+    "FILE_NAMES",
+    "PlanResult",
+    "PlannedPath",
+    "Rays",
+    "TopoMap",
+    "betti_1",
+    "build_graph",
+    "crossings",
+    "cycle_rank",
+    "edge_polyline",
+    "graph_cells",
+    "graph_from_geojson",
+    "graph_from_json",
+    "graph_to_geojson",
+    "graph_to_json",
+    "obstacle_rays",
+    "prune",
+    "read_graph",
+    "read_graphml",
+    "reduce_word",
+    "signature",
+    "spurs",
+    "write_graph_files",
+    "write_graphml",
+    "write_topomap",
+]

@@ -1,0 +1,318 @@
+"""Exact clearance to the obstacles of an occupancy grid.
+
+Definition (used by every part of :mod:`swarmtopo.topomap`)
+-----------------------------------------------------------
+The *obstacle set* of a map is
+
+.. math:: O = \\bigcup_{c\\ \\text{occupied}} \\overline{\\mathrm{square}(c)}
+          \\;\\cup\\; (\\mathbb{R}^2 \\setminus R),
+
+the union of the closed squares of the occupied cells (``obstacles != 0``: interior obstacles and
+wall-attached cells) and everything outside the open grid rectangle ``R`` (the walls, a frame
+around the grid). The *clearance* of a point ``p`` is the Euclidean distance ``dist(p, O)`` in
+metres (0 on ``O``). A point or polyline is *collision-free on the map* when its clearance is
+strictly positive everywhere; this is the collision check of the planner and of the tests.
+
+For cell centres the clearance is ``h/2`` next to an occupied 4-neighbour, ``h/sqrt(2)`` next to
+an occupied diagonal neighbour only, and so on (the distance to the nearest square, not to the
+nearest occupied centre).
+
+Distances are exact. Only the occupied cells with a free 8-neighbour can hold the nearest point
+of ``O`` to a point of free space. For points, a k-d tree of their centres gives candidates and
+the point-to-square distance is evaluated exactly (a square whose centre is farther than the best
+distance plus ``h/sqrt(2)`` cannot be nearer); for polylines, shapely computes the distance from
+every segment to those squares (an STR tree) and to four boxes framing the grid.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..grid import Grid
+
+__all__ = ["ClearanceField"]
+
+
+class ClearanceField:
+    """Exact clearance ``dist(p, O)`` of points and polylines on an occupancy grid.
+
+    Parameters
+    ----------
+    occupied : (ny, nx) ndarray of bool
+        True on occupied cells (row 0 the lowest y).
+    grid : Grid
+        The grid of `occupied`.
+
+    Attributes
+    ----------
+    occupied : (ny, nx) ndarray of bool
+        Read-only copy of the input.
+    grid : Grid
+    """
+
+    def __init__(self, occupied: np.ndarray, grid: Grid) -> None:
+        import shapely  # shapely and scipy.spatial are imported on first use (slow imports)
+        from scipy.spatial import cKDTree
+
+        occ = np.asarray(occupied)
+        if occ.ndim != 2 or occ.shape != tuple(grid.shape):
+            raise ParameterError(f"occupied: expected a (ny, nx) = {tuple(grid.shape)} array, got shape {occ.shape}")
+        occ = occ.astype(bool, copy=True)
+        occ.setflags(write=False)
+        self.occupied = occ
+        self.grid = grid
+        ny, nx = occ.shape
+        h = grid.resolution
+        x0, y0 = grid.origin
+        self._bounds = (x0, y0, x0 + nx * h, y0 + ny * h)
+        free = ~occ
+        pad = np.pad(free, 1, constant_values=False)
+        near_free = np.zeros_like(occ)
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                if dy or dx:
+                    near_free |= pad[1 + dy:1 + dy + ny, 1 + dx:1 + dx + nx]
+        iy, ix = np.nonzero(occ & near_free)
+        self._sq_centres = np.stack([grid.x_centers[ix], grid.y_centers[iy]], axis=1)
+        self._kd = cKDTree(self._sq_centres) if ix.size else None
+        xe, ye = grid.x_edges, grid.y_edges
+        boxes = list(shapely.box(xe[ix], ye[iy], xe[ix + 1], ye[iy + 1]))
+        xmin, ymin, xmax, ymax = self._bounds
+        big = 2.0 * max(xmax - xmin, ymax - ymin) + 1.0
+        boxes += [
+            shapely.box(xmin - big, ymin - big, xmax + big, ymin),  # south
+            shapely.box(xmin - big, ymax, xmax + big, ymax + big),  # north
+            shapely.box(xmin - big, ymin, xmin, ymax),  # west
+            shapely.box(xmax, ymin, xmax + big, ymax),  # east
+        ]
+        self._tree = shapely.STRtree(boxes)
+        self._centres: np.ndarray | None = None
+
+    # ------------------------------------------------------------------ points
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """``(xmin, ymin, xmax, ymax)`` of the grid rectangle, metres."""
+        return self._bounds
+
+    def inside(self, x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
+        """(...) bool: points in the open grid rectangle."""
+        x = np.asarray(x, dtype=np.float64)
+        y = np.asarray(y, dtype=np.float64)
+        xmin, ymin, xmax, ymax = self._bounds
+        return (x > xmin) & (x < xmax) & (y > ymin) & (y < ymax)
+
+    def at(self, x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
+        """Clearance of points.
+
+        Parameters
+        ----------
+        x, y : array_like of float
+            Coordinates in metres, broadcast together.
+
+        Returns
+        -------
+        ndarray of float64
+            ``dist(p, O)`` in metres, of the broadcast shape; 0 on the obstacle set and NaN for
+            non-finite coordinates.
+        """
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
+        shape = x.shape
+        xf, yf = x.ravel(), y.ravel()
+        out = np.zeros(xf.size, dtype=np.float64)
+        finite = np.isfinite(xf) & np.isfinite(yf)
+        out[~finite] = np.nan
+        ok = finite & self.inside(xf, yf)
+        if ok.any():
+            iy = np.floor((yf[ok] - self._bounds[1]) / self.grid.resolution).astype(np.int64)
+            ix = np.floor((xf[ok] - self._bounds[0]) / self.grid.resolution).astype(np.int64)
+            np.clip(iy, 0, self.grid.ny - 1, out=iy)
+            np.clip(ix, 0, self.grid.nx - 1, out=ix)
+            in_free_cell = ~self.occupied[iy, ix]
+            sel = np.flatnonzero(ok)[in_free_cell]
+            if sel.size:
+                out[sel] = self._point_distance(xf[sel], yf[sel])
+        return out.reshape(shape)
+
+    def centres(self) -> np.ndarray:
+        """(ny, nx) float64 clearance of every cell centre, metres (0 on occupied cells); cached."""
+        if self._centres is None:
+            xc, yc = self.grid.centers()
+            c = np.zeros(self.grid.shape, dtype=np.float64)
+            free = ~self.occupied
+            c[free] = self._point_distance(xc[free], yc[free])
+            c.setflags(write=False)
+            self._centres = c
+        return self._centres
+
+    # ------------------------------------------------------------------ polylines
+
+    def polyline_min(self, polyline: np.ndarray) -> float:
+        """Exact minimum clearance along a polyline.
+
+        Parameters
+        ----------
+        polyline : (n, 2) array_like of float
+            Vertices in metres, ``n >= 1``.
+
+        Returns
+        -------
+        float
+            ``min over the polyline of dist(p, O)``, metres (0 when it touches or crosses ``O``).
+        """
+        return float(self.polylines_min([polyline])[0])
+
+    def polylines_min(self, polylines: list[np.ndarray]) -> np.ndarray:
+        """(m,) float64 exact minimum clearance of each of `m` polylines (see :meth:`polyline_min`)."""
+        if not polylines:
+            return np.zeros(0)
+        arrays = [np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in polylines]
+        segs, owner = [], []
+        for i, pts in enumerate(arrays):
+            if pts.shape[0] == 0:
+                raise ParameterError("polyline: expected at least one vertex")
+            if pts.shape[0] == 1:
+                segs.append(np.stack([pts[0], pts[0]])[None])
+            else:
+                segs.append(np.stack([pts[:-1], pts[1:]], axis=1))
+            owner.append(np.full(segs[-1].shape[0], i))
+        import shapely
+
+        seg = np.concatenate(segs)
+        own = np.concatenate(owner)
+        finite = np.isfinite(seg).all(axis=(1, 2))
+        dist = np.full(seg.shape[0], np.nan)
+        if finite.any():
+            dist[finite] = self._nearest(shapely.linestrings(seg[finite]))
+        out = np.full(len(arrays), np.inf)
+        np.minimum.at(out, own, np.where(np.isnan(dist), np.inf, dist))
+        for i, pts in enumerate(arrays):
+            if not np.isfinite(pts).all():
+                out[i] = np.nan
+            elif not self._vertices_free(pts):
+                out[i] = 0.0  # a vertex deep inside an obstacle (no bordering square is nearer)
+        return out
+
+    def _vertices_free(self, pts: np.ndarray) -> bool:
+        if not self.inside(pts[:, 0], pts[:, 1]).all():
+            return False
+        h = self.grid.resolution
+        iy = np.clip(np.floor((pts[:, 1] - self._bounds[1]) / h).astype(np.int64), 0, self.grid.ny - 1)
+        ix = np.clip(np.floor((pts[:, 0] - self._bounds[0]) / h).astype(np.int64), 0, self.grid.nx - 1)
+        return not self.occupied[iy, ix].any()
+
+    def samples(self, polyline: np.ndarray, *, step: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Clearance sampled along a polyline.
+
+        Parameters
+        ----------
+        polyline : (n, 2) array_like of float
+            Vertices in metres.
+        step : float, optional
+            Largest spacing of the samples along each segment, metres (default ``h / 4``).
+            Every vertex is a sample.
+
+        Returns
+        -------
+        s : (m,) ndarray of float64
+            Arc length of each sample, metres.
+        c : (m,) ndarray of float64
+            Clearance of each sample, metres.
+        """
+        pts = np.asarray(polyline, dtype=np.float64).reshape(-1, 2)
+        step = self.grid.resolution / 4.0 if step is None else float(step)
+        xy, s = _subdivide(pts, step)
+        return s, self.at(xy[:, 0], xy[:, 1])
+
+    def integrals(self, polyline: np.ndarray, *, step: float | None = None,
+                  floor: float | None = None) -> tuple[float, float]:
+        """Trapezoid-rule integrals ``(∫ c ds, ∫ ds / max(c, floor))`` along a polyline.
+
+        Parameters
+        ----------
+        polyline : (n, 2) array_like of float
+        step : float, optional
+            Sample spacing (default ``h / 4``).
+        floor : float, optional
+            Lower bound of the clearance in the second integral (default ``h / 1000``), so that
+            an edge touching an obstacle gets a large finite cost.
+
+        Returns
+        -------
+        tuple of float
+            ``∫ c ds`` in m², and ``∫ ds / c`` (dimensionless).
+        """
+        floor = self.grid.resolution * 1e-3 if floor is None else float(floor)
+        s, c = self.samples(polyline, step=step)
+        if s.size < 2:
+            return 0.0, 0.0
+        ds = np.diff(s)
+        inv = 1.0 / np.maximum(c, floor)
+        return (float(np.sum(ds * 0.5 * (c[1:] + c[:-1]))), float(np.sum(ds * 0.5 * (inv[1:] + inv[:-1]))))
+
+    # ------------------------------------------------------------------ internals
+
+    def _point_distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Exact distance of points inside the rectangle and in free cells to ``O``."""
+        xmin, ymin, xmax, ymax = self._bounds
+        best = np.minimum(np.minimum(x - xmin, xmax - x), np.minimum(y - ymin, ymax - y))
+        if self._kd is None:
+            return best
+        h = self.grid.resolution
+        half = 0.5 * h
+        reach = h * math.sqrt(0.5) * (1 + 1e-9) + 1e-12
+        n = self._sq_centres.shape[0]
+        k = min(16, n)
+        pts = np.stack([x, y], axis=1)
+        dc, ic = self._kd.query(pts, k=k)
+        if k == 1:
+            dc, ic = dc[:, None], ic[:, None]
+        c = self._sq_centres[ic]
+        ddx = np.maximum(np.abs(x[:, None] - c[..., 0]) - half, 0.0)
+        ddy = np.maximum(np.abs(y[:, None] - c[..., 1]) - half, 0.0)
+        sq = np.hypot(ddx, ddy).min(axis=1)
+        best = np.minimum(best, sq)
+        if k < n:
+            # a square not among the k nearest centres could still be nearer: check exactly
+            unsure = np.flatnonzero(dc[:, -1] <= best + reach)
+            for j in unsure:
+                cand = self._sq_centres[self._kd.query_ball_point(pts[j], best[j] + reach)]
+                if cand.size:
+                    ex = np.maximum(np.abs(x[j] - cand[:, 0]) - half, 0.0)
+                    ey = np.maximum(np.abs(y[j] - cand[:, 1]) - half, 0.0)
+                    best[j] = min(best[j], float(np.hypot(ex, ey).min()))
+        return best
+
+    def _nearest(self, geoms: np.ndarray) -> np.ndarray:
+        idx, dist = self._tree.query_nearest(geoms, return_distance=True, all_matches=False)
+        out = np.full(len(geoms), np.inf)
+        np.minimum.at(out, idx[0], dist)
+        return out
+
+
+def _subdivide(pts: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points along a polyline at most `step` apart (vertices included) and their arc lengths."""
+    if pts.shape[0] < 2:
+        return pts.copy(), np.zeros(pts.shape[0])
+    seg = np.diff(pts, axis=0)
+    seg_len = np.hypot(seg[:, 0], seg[:, 1])
+    n_sub = np.maximum(1, np.ceil(seg_len / step).astype(np.int64))
+    starts = np.concatenate([[0.0], np.cumsum(seg_len)])
+    which = np.repeat(np.arange(seg.shape[0]), n_sub)
+    first = np.concatenate([[0], np.cumsum(n_sub)[:-1]])
+    t = (np.arange(which.size) - first[which]) / n_sub[which]
+    xy = pts[which] + t[:, None] * seg[which]
+    s = starts[which] + t * seg_len[which]
+    return np.concatenate([xy, pts[-1:]]), np.concatenate([s, starts[-1:]])
+
+
+def polyline_length(polyline: np.ndarray) -> float:
+    """Length of a polyline ((n, 2) metres), metres."""
+    pts = np.asarray(polyline, dtype=np.float64).reshape(-1, 2)
+    if pts.shape[0] < 2:
+        return 0.0
+    d = np.diff(pts, axis=0)
+    return float(math.fsum(np.hypot(d[:, 0], d[:, 1])))

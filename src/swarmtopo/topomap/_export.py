@@ -1,0 +1,201 @@
+"""Writing and reading roadmap graphs: GraphML, node-link JSON and GeoJSON.
+
+All three formats carry the same graph: node ids (ints), edge keys, every node, edge and graph
+attribute of :mod:`swarmtopo.topomap._graph`, coordinates in metres in the map frame. Reading a
+file back gives a graph equal to the one written (same nodes, keys and attributes).
+
+- ``topomap.graphml``: :func:`networkx.write_graphml`; list-valued attributes (``polyline``,
+  ``cells``, ``origin``, ``shape``, ``pruned_cells``) are JSON strings.
+- ``topomap.json``: :func:`networkx.node_link_data` (``edges="edges"``), plain JSON.
+- ``topomap.geojson``: a FeatureCollection (RFC 7946 layout) of ``Point`` features (nodes,
+  ``properties.feature == "node"``) and ``LineString`` features (edges, ``"edge"``) in map
+  coordinates (metres, not longitude/latitude); the graph attributes are the foreign member
+  ``"swarmtopo"``. QGIS and web maps open it (treat the coordinates as a local metric frame).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+import networkx as nx
+
+from .._io import atomic_write
+from ..errors import ParameterError
+
+__all__ = [
+    "FILE_NAMES",
+    "graph_to_json",
+    "graph_from_json",
+    "graph_to_geojson",
+    "graph_from_geojson",
+    "write_graphml",
+    "read_graphml",
+    "write_graph_files",
+    "read_graph",
+]
+
+FILE_NAMES = ("topomap.graphml", "topomap.json", "topomap.geojson")
+
+_GRAPH_LISTS = ("origin", "shape", "pruned_cells")
+_NODE_LISTS = ("cells",)
+_EDGE_LISTS = ("polyline", "cells")
+_NODE_SCALARS = ("kind", "clearance")
+_EDGE_SCALARS = ("length", "min_clearance", "mean_clearance", "inv_clearance")
+
+
+# --------------------------------------------------------------------------- node-link JSON
+
+
+def graph_to_json(g: nx.MultiGraph) -> dict[str, Any]:
+    """Node-link dictionary of `g` (JSON-serialisable)."""
+    return nx.node_link_data(g, edges="edges")
+
+
+def graph_from_json(data: dict[str, Any]) -> nx.MultiGraph:
+    """Inverse of :func:`graph_to_json`."""
+    try:
+        g = nx.node_link_graph(data, directed=False, multigraph=True, edges="edges")
+    except (KeyError, TypeError, nx.NetworkXError) as err:
+        raise ParameterError(f"topomap JSON: not a node-link graph ({err})") from err
+    return nx.MultiGraph(g)
+
+
+# --------------------------------------------------------------------------- GraphML
+
+
+def _encode(d: dict[str, Any], lists: tuple[str, ...]) -> dict[str, Any]:
+    return {k: (json.dumps(v) if k in lists else v) for k, v in d.items()}
+
+
+def _decode(d: dict[str, Any], lists: tuple[str, ...]) -> dict[str, Any]:
+    return {k: (json.loads(v) if k in lists and isinstance(v, str) else v) for k, v in d.items()}
+
+
+def write_graphml(g: nx.MultiGraph, path: str | Path) -> Path:
+    """Write `g` as GraphML (atomically); list attributes become JSON strings."""
+    h = nx.MultiGraph()
+    h.graph.update(_encode(g.graph, _GRAPH_LISTS))
+    for n, d in g.nodes(data=True):
+        h.add_node(n, **_encode(d, _NODE_LISTS))
+    for u, v, k, d in g.edges(keys=True, data=True):
+        h.add_edge(u, v, key=k, **_encode(d, _EDGE_LISTS))
+    buf = io.BytesIO()
+    nx.write_graphml(h, buf, encoding="utf-8", prettyprint=True)
+    return atomic_write(path, lambda fh: fh.write(buf.getvalue()), binary=True)
+
+
+def read_graphml(path: str | Path) -> nx.MultiGraph:
+    """Read a graph written by :func:`write_graphml`."""
+    h = nx.read_graphml(path, node_type=int, edge_key_type=int, force_multigraph=True)
+    g = nx.MultiGraph()
+    g.graph.update(_decode({k: v for k, v in h.graph.items() if k not in ("node_default", "edge_default")},
+                           _GRAPH_LISTS))
+    for n, d in h.nodes(data=True):
+        g.add_node(n, **_decode(d, _NODE_LISTS))
+    for u, v, k, d in h.edges(keys=True, data=True):
+        d = _decode(d, _EDGE_LISTS)
+        d.pop("id", None)
+        g.add_edge(u, v, key=k, **d)
+    return g
+
+
+# --------------------------------------------------------------------------- GeoJSON
+
+
+def graph_to_geojson(g: nx.MultiGraph) -> dict[str, Any]:
+    """GeoJSON FeatureCollection of `g`: Point per node, LineString per edge (metres)."""
+    features: list[dict[str, Any]] = []
+    for n, d in g.nodes(data=True):
+        props = {"feature": "node", "id": n, **{k: v for k, v in d.items() if k not in ("x", "y")}}
+        features.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": [d["x"], d["y"]]},
+                         "properties": props})
+    for u, v, k, d in g.edges(keys=True, data=True):
+        src = d["polyline_from"]
+        dst = v if src == u else u
+        props = {"feature": "edge", "source": src, "target": dst, "key": k,
+                 **{a: b for a, b in d.items() if a not in ("polyline", "polyline_from")}}
+        features.append({"type": "Feature", "geometry": {"type": "LineString", "coordinates": d["polyline"]},
+                         "properties": props})
+    return {"type": "FeatureCollection", "name": "swarmtopo roadmap", "swarmtopo": dict(g.graph),
+            "features": features}
+
+
+def graph_from_geojson(data: dict[str, Any]) -> nx.MultiGraph:
+    """Inverse of :func:`graph_to_geojson`."""
+    try:
+        g = nx.MultiGraph()
+        g.graph.update(data["swarmtopo"])
+        feats = data["features"]
+        for f in feats:
+            p = f["properties"]
+            if p["feature"] == "node":
+                x, y = f["geometry"]["coordinates"]
+                attrs = {k: v for k, v in p.items() if k not in ("feature", "id")}
+                g.add_node(p["id"], x=x, y=y, **attrs)
+        for f in feats:
+            p = f["properties"]
+            if p["feature"] == "edge":
+                attrs = {k: v for k, v in p.items() if k not in ("feature", "source", "target", "key")}
+                g.add_edge(p["source"], p["target"], key=p["key"], polyline=f["geometry"]["coordinates"],
+                           polyline_from=p["source"], **attrs)
+    except (KeyError, TypeError, ValueError) as err:
+        raise ParameterError(f"topomap GeoJSON: missing or malformed member ({err!r})") from err
+    return _ordered(g)
+
+
+def _ordered(g: nx.MultiGraph) -> nx.MultiGraph:
+    """Same graph with nodes inserted in sorted order (node order is not part of the format)."""
+    out = nx.MultiGraph()
+    out.graph.update(g.graph)
+    for n in sorted(g.nodes):
+        out.add_node(n, **g.nodes[n])
+    for u, v, k, d in g.edges(keys=True, data=True):
+        out.add_edge(u, v, key=k, **d)
+    return out
+
+
+# --------------------------------------------------------------------------- files
+
+
+def _dump(obj: Any):
+    return lambda fh: json.dump(obj, fh, allow_nan=False)
+
+
+def write_graph_files(g: nx.MultiGraph, out_dir: str | Path) -> list[Path]:
+    """Write ``topomap.graphml``, ``topomap.json`` and ``topomap.geojson`` into `out_dir`.
+
+    Each file is written atomically. Returns the three paths.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    return [
+        write_graphml(g, out / FILE_NAMES[0]),
+        atomic_write(out / FILE_NAMES[1], _dump(graph_to_json(g))),
+        atomic_write(out / FILE_NAMES[2], _dump(graph_to_geojson(g))),
+    ]
+
+
+def read_graph(path: str | Path) -> nx.MultiGraph:
+    """Read a roadmap graph from ``.graphml``, ``.json`` (node-link) or ``.geojson``.
+
+    Raises
+    ------
+    ParameterError
+        An unknown suffix or malformed content.
+    OSError
+        The file cannot be read.
+    """
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if suffix == ".graphml":
+        return read_graphml(p)
+    if suffix not in (".json", ".geojson"):
+        raise ParameterError(f"{p}: expected a .graphml, .json or .geojson roadmap file")
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as err:
+        raise ParameterError(f"{p}: not valid JSON ({err})") from err
+    return graph_from_geojson(data) if suffix == ".geojson" else graph_from_json(data)

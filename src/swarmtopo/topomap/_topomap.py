@@ -1,0 +1,315 @@
+"""The :class:`TopoMap`: a roadmap graph together with the map it was built on."""
+
+from __future__ import annotations
+
+import errno
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import networkx as nx
+import numpy as np
+
+from ..errors import ParameterError
+from ..grid import Grid
+from ._clearance import ClearanceField
+from ._export import FILE_NAMES, read_graph, write_graph_files
+from ._graph import build_graph
+from ._homotopy import Rays, obstacle_rays
+from ._plan import Connect, FreeSpace, PlannedPath, PlanResult, Roadmap, plan_paths
+from ._prune import prune as prune_graph
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.axes import Axes
+
+    from ..pipeline import MapResult
+
+__all__ = ["TopoMap", "write_topomap"]
+
+
+class TopoMap:
+    """A topological map: the roadmap graph of an AGVD and the occupancy map it was built on.
+
+    Parameters
+    ----------
+    graph : networkx.MultiGraph
+        Roadmap graph (see :func:`~swarmtopo.topomap.build_graph`).
+    grid : Grid
+    obstacles : (ny, nx) ndarray of int
+        Segmentation labels (0 free, ``1..N_O`` obstacles, -1 wall-attached cells).
+    p_free : (ny, nx) ndarray of float64, optional
+        Probability that each cell is free (default: 1 on free cells, 0 elsewhere).
+    agvd : (ny, nx) ndarray of bool, optional
+        The AGVD cells, when known.
+
+    Attributes
+    ----------
+    graph : networkx.MultiGraph
+    grid : Grid
+    obstacles : (ny, nx) ndarray of int32 (read-only)
+    p_free : (ny, nx) ndarray of float64 (read-only)
+    agvd : (ny, nx) ndarray of bool or None (read-only)
+
+    Examples
+    --------
+    >>> from swarmtopo.domain import load_domain, rasterize
+    >>> from swarmtopo.pipeline import build_from_occupancy
+    >>> d = load_domain("square-1")
+    >>> tm = TopoMap.from_result(build_from_occupancy(rasterize(d, 0.02), domain=d))
+    >>> res = tm.plan((0.2, 0.2), (1.8, 1.8), k=2)
+    >>> len(res.paths), res.paths[0].min_clearance > 0
+    (2, True)
+    """
+
+    def __init__(self, graph: nx.MultiGraph, *, grid: Grid, obstacles: np.ndarray, p_free: np.ndarray | None = None,
+                 agvd: np.ndarray | None = None) -> None:
+        if not isinstance(graph, nx.MultiGraph) or graph.is_directed():
+            raise ParameterError(f"graph: expected an undirected networkx.MultiGraph, got {type(graph).__name__}")
+        if not isinstance(grid, Grid):
+            raise ParameterError(f"grid: expected a swarmtopo.grid.Grid, got {type(grid).__name__}")
+        obs = np.asarray(obstacles)
+        if obs.shape != tuple(grid.shape) or not np.issubdtype(obs.dtype, np.integer):
+            raise ParameterError(f"obstacles: expected a (ny, nx) = {tuple(grid.shape)} integer array, got shape "
+                                 f"{obs.shape}, dtype {obs.dtype}")
+        obs = obs.astype(np.int32, copy=True)
+        pf = np.where(obs != 0, 0.0, 1.0) if p_free is None else np.array(p_free, dtype=np.float64)
+        if pf.shape != obs.shape:
+            raise ParameterError(f"p_free: expected shape {obs.shape}, got {pf.shape}")
+        ag = None if agvd is None else np.array(agvd, dtype=bool)
+        if ag is not None and ag.shape != obs.shape:
+            raise ParameterError(f"agvd: expected shape {obs.shape}, got {ag.shape}")
+        for a in (obs, pf, ag):
+            if a is not None:
+                a.setflags(write=False)
+        self.graph = graph
+        self.grid = grid
+        self.obstacles = obs
+        self.p_free = pf
+        self.agvd = ag
+        self._field: ClearanceField | None = None
+        self._free: FreeSpace | None = None
+        self._rays: Rays | None = None
+        self._roadmaps: dict[float, Roadmap] = {}
+
+    # ------------------------------------------------------------------ constructors
+
+    @classmethod
+    def from_arrays(cls, agvd: np.ndarray, obstacles: np.ndarray, grid: Grid, *, p_free: np.ndarray | None = None,
+                    prune: bool = True, min_length: float = 0.0) -> "TopoMap":
+        """Build the roadmap of an AGVD cell set.
+
+        Parameters
+        ----------
+        agvd : (ny, nx) ndarray of bool
+        obstacles : (ny, nx) ndarray of int
+            Segmentation labels.
+        grid : Grid
+        p_free : (ny, nx) ndarray of float64, optional
+        prune : bool, optional
+            Remove the corner spurs (and spurs shorter than `min_length`), default True.
+        min_length : float, optional
+            Metres (default 0).
+
+        Returns
+        -------
+        TopoMap
+        """
+        field = ClearanceField(np.asarray(obstacles) != 0, grid)
+        g = build_graph(agvd, obstacles, grid, clearance=field)
+        if prune:
+            g = prune_graph(g, min_length=min_length)
+        tm = cls(g, grid=grid, obstacles=obstacles, p_free=p_free, agvd=agvd)
+        tm._field = field
+        return tm
+
+    @classmethod
+    def from_result(cls, result: "MapResult", *, prune: bool = True, min_length: float = 0.0) -> "TopoMap":
+        """The roadmap of a :class:`~swarmtopo.pipeline.MapResult` (see :meth:`from_arrays`)."""
+        return cls.from_arrays(result.agvd.mask, result.segmentation.labels, result.grid, p_free=result.p_free,
+                               prune=prune, min_length=min_length)
+
+    @classmethod
+    def load(cls, out_dir: str | Path) -> "TopoMap":
+        """Load the output folder of ``swarmtopo build`` (or ``run``).
+
+        Reads ``summary.json`` (the grid), ``maps.npz`` (``p_free``, ``obstacles``, ``agvd``) and
+        ``topomap.json``; when the latter is missing the roadmap is rebuilt from the AGVD with the
+        default pruning.
+
+        Raises
+        ------
+        FileNotFoundError
+            `out_dir` lacks ``summary.json`` or ``maps.npz``.
+        ParameterError
+            The files disagree with each other.
+        """
+        out = Path(out_dir)
+        for name in ("summary.json", "maps.npz"):
+            if not (out / name).is_file():
+                raise FileNotFoundError(errno.ENOENT, f"no {name} here (expected the output folder of "
+                                        "'swarmtopo build')", str(out))
+        try:
+            summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+            grid = Grid.from_dict(summary["grid"])
+        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as err:
+            raise ParameterError(f"{out / 'summary.json'}: no valid 'grid' entry ({err})") from err
+        with np.load(out / "maps.npz") as z:
+            missing = [k for k in ("p_free", "obstacles", "agvd") if k not in z.files]
+            if missing:
+                raise ParameterError(f"{out / 'maps.npz'}: missing array(s) {', '.join(missing)}")
+            p_free, obstacles, agvd = z["p_free"], z["obstacles"], z["agvd"]
+        if obstacles.shape != tuple(grid.shape):
+            raise ParameterError(f"{out / 'maps.npz'}: arrays of shape {obstacles.shape}, but summary.json "
+                                 f"says the grid is {tuple(grid.shape)}")
+        graph_file = out / FILE_NAMES[1]
+        if graph_file.is_file():
+            g = read_graph(graph_file)
+            if list(g.graph.get("shape", [])) != list(grid.shape):
+                raise ParameterError(f"{graph_file}: built on a grid of shape {g.graph.get('shape')}, but the maps "
+                                     f"are {tuple(grid.shape)}")
+            return cls(g, grid=grid, obstacles=obstacles, p_free=p_free, agvd=agvd)
+        return cls.from_arrays(agvd, obstacles, grid, p_free=p_free)
+
+    # ------------------------------------------------------------------ parts
+
+    @property
+    def clearance(self) -> ClearanceField:
+        """The exact clearance field of the map (cached)."""
+        if self._field is None:
+            self._field = ClearanceField(self.obstacles != 0, self.grid)
+        return self._field
+
+    @property
+    def rays(self) -> Rays:
+        """The obstacles' representative points and upward rays (cached)."""
+        if self._rays is None:
+            self._rays = obstacle_rays(self.obstacles, self.grid)
+        return self._rays
+
+    @property
+    def n_obstacles(self) -> int:
+        """Number of interior obstacles N_O."""
+        return int(max(0, self.obstacles.max(initial=0)))
+
+    def _roadmap(self, min_clearance: float) -> Roadmap:
+        if self._free is None:
+            self._free = FreeSpace(self.obstacles != 0, self.grid)
+        key = float(min_clearance)
+        if key not in self._roadmaps:
+            self._roadmaps[key] = Roadmap(self.graph, self._free, min_clearance=key)
+        return self._roadmaps[key]
+
+    # ------------------------------------------------------------------ planning
+
+    def plan(self, start: Any, goal: Any, *, k: int = 1, clearance_weight: float = 0.0,
+             connect: Connect = "retract", min_clearance: float = 0.0,
+             max_candidates: int | None = None) -> PlanResult:
+        """Plan up to `k` collision-free paths in distinct homotopy classes.
+
+        Parameters
+        ----------
+        start, goal : sequence of two floats
+            ``(x, y)`` in metres, map coordinates.
+        k : int, optional
+            Number of homotopy classes wanted (default 1: the best path).
+        clearance_weight : float, optional
+            ``W`` in metres: edge cost ``length + W * ∫ ds / clearance`` (default 0: length).
+        connect : {"retract", "shortest"}, optional
+            How start and goal join the roadmap: clearance-ascent retraction (default) or the
+            shortest grid path to the nearest roadmap cell.
+        min_clearance : float, optional
+            Roadmap edges whose minimum clearance is at most this (metres) are not used
+            (default 0: only edges that touch an obstacle are dropped).
+        max_candidates : int, optional
+            Bound on the candidate paths examined for ``k > 1`` (default ``max(20, 10 k)``).
+
+        Returns
+        -------
+        PlanResult
+            ``paths`` cheapest first; ``complete`` False (with a ``message``) when fewer than `k`
+            classes were found.
+
+        Raises
+        ------
+        PlanningError
+            Non-finite coordinates, a start or goal outside the map or inside an obstacle, or a
+            goal unreachable from the start.
+        ParameterError
+            Bad `k`, `clearance_weight`, `connect`, `min_clearance` or `max_candidates`.
+
+        Notes
+        -----
+        See :mod:`swarmtopo.topomap._plan` for the algorithm.
+        """
+        mc = float(min_clearance)
+        if not (mc >= 0 and np.isfinite(mc)):
+            raise ParameterError(f"min_clearance: expected a non-negative number of metres, got {min_clearance!r}")
+        roadmap = self._roadmap(mc)
+        return plan_paths(self.clearance, self._free, roadmap, self.rays, start, goal, k=k,
+                          clearance_weight=clearance_weight, connect=connect, max_candidates=max_candidates)
+
+    # ------------------------------------------------------------------ output
+
+    def write(self, out_dir: str | Path) -> list[Path]:
+        """Write ``topomap.graphml``, ``topomap.json`` and ``topomap.geojson`` into `out_dir`."""
+        return write_graph_files(self.graph, out_dir)
+
+    def plot(self, ax: "Axes | None" = None, *, paths: "tuple[PlannedPath, ...] | list[PlannedPath] | None" = None,
+             nodes: bool = True, title: str | None = None) -> "Axes":
+        """Draw the map (obstacles), the roadmap and optionally planned paths.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Drawn into; a new figure when None.
+        paths : sequence of PlannedPath, optional
+        nodes : bool, optional
+            Mark the nodes (junctions and endpoints), default True.
+        title : str, optional
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+        """
+        from matplotlib.colors import ListedColormap
+
+        from ..plot import new_axes
+
+        ax = new_axes(ax)
+        ax.imshow((self.obstacles != 0).astype(np.uint8), origin="lower", extent=self.grid.extent,
+                  cmap=ListedColormap(["white", "#4a7bd0"]), vmin=0, vmax=1, interpolation="nearest")
+        for _, _, d in self.graph.edges(data=True):
+            p = np.asarray(d["polyline"])
+            ax.plot(p[:, 0], p[:, 1], color="k", lw=1.0, zorder=2)
+        if nodes and self.graph.number_of_nodes():
+            xy = np.array([[d["x"], d["y"]] for _, d in self.graph.nodes(data=True)])
+            ax.scatter(xy[:, 0], xy[:, 1], s=14, color="k", zorder=3)
+        colours = ["#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"]
+        paths = list(paths or ())
+        for i, path in enumerate(paths):
+            p = path.polyline
+            # later paths wider and below, so that shared stretches show every path
+            ax.plot(p[:, 0], p[:, 1], color=colours[i % len(colours)], lw=1.6 + 1.6 * i,
+                    zorder=4 + len(paths) - i, solid_capstyle="round",
+                    label=f"path {i + 1}: {path.length:.2f} m, clearance {path.min_clearance:.3f} m")
+            ax.scatter([p[0, 0], p[-1, 0]], [p[0, 1], p[-1, 1]], color=colours[i % len(colours)], s=30, zorder=5)
+        if paths:
+            ax.legend(loc="upper right", fontsize=7, framealpha=0.85)
+        xmin, xmax, ymin, ymax = self.grid.extent
+        ax.set_xlim(xmin, xmax)
+        ax.set_ylim(ymin, ymax)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_title(title if title is not None else f"roadmap: {self.graph.number_of_nodes()} nodes, "
+                     f"{self.graph.number_of_edges()} edges, {self.n_obstacles} obstacle(s)")
+        return ax
+
+
+def write_topomap(result: "MapResult", out_dir: str | Path) -> list[Path]:
+    """Build the pruned roadmap of a pipeline result and write its three graph files.
+
+    Called by :func:`swarmtopo.pipeline.write_outputs`; writes ``topomap.graphml``,
+    ``topomap.json`` and ``topomap.geojson`` into `out_dir` and returns their paths.
+    """
+    return TopoMap.from_result(result).write(out_dir)

@@ -1,0 +1,117 @@
+"""GraphML, node-link JSON and GeoJSON round trips, the build outputs and TopoMap.load."""
+
+from __future__ import annotations
+
+import json
+
+import networkx as nx
+import numpy as np
+import pytest
+
+from swarmtopo import TopoMap
+from swarmtopo.domain import load_domain, rasterize
+from swarmtopo.errors import ParameterError
+from swarmtopo.pipeline import build_from_occupancy, write_outputs
+from swarmtopo.topomap import (
+    build_graph,
+    graph_from_geojson,
+    graph_from_json,
+    graph_to_geojson,
+    graph_to_json,
+    prune,
+    read_graph,
+    write_graph_files,
+)
+
+
+@pytest.fixture(scope="module")
+def result():
+    d = load_domain("square-4")
+    return build_from_occupancy(rasterize(d, 0.02), domain=d)
+
+
+@pytest.fixture(scope="module")
+def graphs(result):
+    g = build_graph(result.agvd.mask, result.segmentation.labels, result.grid)
+    return {"raw": g, "pruned": prune(g)}
+
+
+def _assert_same(a: nx.MultiGraph, b: nx.MultiGraph) -> None:
+    assert isinstance(b, nx.MultiGraph) and not b.is_directed()
+    assert a.graph == b.graph
+    assert dict(a.nodes(data=True)) == dict(b.nodes(data=True))
+    ea = {(min(u, v), max(u, v), k): d for u, v, k, d in a.edges(keys=True, data=True)}
+    eb = {(min(u, v), max(u, v), k): d for u, v, k, d in b.edges(keys=True, data=True)}
+    assert ea == eb
+    assert nx.is_isomorphic(a, b, node_match=lambda x, y: x == y,
+                            edge_match=lambda x, y: sorted(map(json.dumps, x.values())) ==
+                            sorted(map(json.dumps, y.values())))
+
+
+@pytest.mark.parametrize("which", ["raw", "pruned"])
+def test_files_round_trip(graphs, which, tmp_path):
+    g = graphs[which]
+    paths = write_graph_files(g, tmp_path)
+    assert [p.name for p in paths] == ["topomap.graphml", "topomap.json", "topomap.geojson"]
+    for p in paths:
+        _assert_same(g, read_graph(p))
+
+
+def test_in_memory_round_trip_and_multigraph_features(graphs):
+    g = graphs["pruned"]
+    _assert_same(g, graph_from_json(json.loads(json.dumps(graph_to_json(g)))))
+    _assert_same(g, graph_from_geojson(json.loads(json.dumps(graph_to_geojson(g)))))
+    # a multigraph with a self-loop and parallel edges survives as well
+    h = g.copy()
+    u = next(iter(h.nodes))
+    d = dict(next(iter(h.edges(data=True)))[2])
+    d["polyline_from"] = u
+    xy = [h.nodes[u]["x"], h.nodes[u]["y"]]
+    d["polyline"] = [xy, [xy[0] + 0.02, xy[1]], xy]
+    h.add_edge(u, u, **d)
+    h.add_edge(u, u, **d)
+    _assert_same(h, graph_from_json(json.loads(json.dumps(graph_to_json(h)))))
+    _assert_same(h, graph_from_geojson(json.loads(json.dumps(graph_to_geojson(h)))))
+
+
+def test_geojson_layout(graphs, tmp_path):
+    g = graphs["pruned"]
+    write_graph_files(g, tmp_path)
+    doc = json.loads((tmp_path / "topomap.geojson").read_text())
+    assert doc["type"] == "FeatureCollection"
+    kinds = [f["geometry"]["type"] for f in doc["features"]]
+    assert kinds.count("Point") == g.number_of_nodes()
+    assert kinds.count("LineString") == g.number_of_edges()
+    for f in doc["features"]:
+        coords = np.asarray(f["geometry"]["coordinates"], dtype=float).reshape(-1, 2)
+        assert np.all((coords >= 0) & (coords <= 2.0))  # map coordinates, metres
+    nl = json.loads((tmp_path / "topomap.json").read_text())
+    assert nl["multigraph"] is True and len(nl["edges"]) == g.number_of_edges()
+
+
+def test_write_outputs_writes_the_graph_and_load_reads_it(result, tmp_path):
+    write_outputs(result, tmp_path, figures=False)
+    for name in ("topomap.graphml", "topomap.json", "topomap.geojson", "maps.npz", "summary.json"):
+        assert (tmp_path / name).is_file()
+    tm = TopoMap.load(tmp_path)
+    _assert_same(tm.graph, TopoMap.from_result(result).graph)
+    assert tm.p_free.shape == tm.obstacles.shape == result.grid.shape
+    assert tm.n_obstacles == 4
+    # without the graph files the roadmap is rebuilt from maps.npz
+    for name in ("topomap.graphml", "topomap.json", "topomap.geojson"):
+        (tmp_path / name).unlink()
+    _assert_same(TopoMap.load(tmp_path).graph, tm.graph)
+
+
+def test_load_errors(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        TopoMap.load(tmp_path)
+    (tmp_path / "x.txt").write_text("{}")
+    with pytest.raises(ParameterError):
+        read_graph(tmp_path / "x.txt")
+    (tmp_path / "bad.json").write_text("{not json")
+    with pytest.raises(ParameterError):
+        read_graph(tmp_path / "bad.json")
+    (tmp_path / "bad.geojson").write_text('{"type": "FeatureCollection"}')
+    with pytest.raises(ParameterError):
+        read_graph(tmp_path / "bad.geojson")
