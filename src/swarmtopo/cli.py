@@ -289,7 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # Modules under swarmtopo._cli that add further subcommands; each has ``register(subparsers)``.
-_EXTRA_COMMANDS: tuple[str, ...] = ()
+_EXTRA_COMMANDS: tuple[str, ...] = ("evaluate", "report", "experiment", "plan")
 
 
 def _register_extra(sub: Any) -> None:

@@ -1,0 +1,128 @@
+"""Regenerate the results of the shipped experiments (the README's results tables and figures).
+
+Runs ``paper``, ``failure``, ``robots`` and ``pheeno`` (or those named with ``--only``) with
+:func:`swarmtopo.experiment.run_experiment`, each into ``OUT/<name>/`` (``results.csv``,
+``summary.csv``, ``results.md``, figures, per-run folders), writes an HTML report for the first
+seed of every domain of ``paper`` and ``failure`` (``OUT/<name>/runs/<run>/report.html``), and
+collects every ``results.md`` into ``OUT/RESULTS.md``. With ``--readme FILE`` the collected
+tables also replace the text between ``<!-- EXPERIMENTS:START -->`` and
+``<!-- EXPERIMENTS:END -->`` in that file.
+
+    .venv/bin/python scripts/reproduce.py [--only paper pheeno] [--jobs N] [--seeds N]
+                                          [--out out/reproduce] [--readme README.md]
+
+``--seeds N`` keeps only the first N seeds of each experiment (a quick check; the published
+numbers use the files' seeds).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import re
+import sys
+import time
+from pathlib import Path
+
+from swarmtopo.experiment import load_experiment, run_experiment
+
+EXPERIMENTS = ("paper", "failure", "robots", "pheeno")
+REPORTS_FOR = ("paper", "failure")
+START, END = "<!-- EXPERIMENTS:START -->", "<!-- EXPERIMENTS:END -->"
+
+
+def _progress(name: str):
+    if not sys.stderr.isatty():
+        return None, lambda: None
+    from tqdm import tqdm
+
+    bar = {"b": None}
+
+    def update(done: int, total: int) -> None:
+        if bar["b"] is None:
+            bar["b"] = tqdm(total=total, desc=name, unit="run", leave=False)
+        bar["b"].update(done - bar["b"].n)
+
+    def close() -> None:
+        if bar["b"] is not None:
+            bar["b"].close()
+
+    return update, close
+
+
+def _reports(res, out: Path) -> list[Path]:
+    """One report per domain: its first run (seed order)."""
+    from swarmtopo.errors import SwarmtopoError
+    from swarmtopo.report import write_report
+
+    written, seen = [], set()
+    for row in res.rows:
+        if row["domain"] in seen or row.get("error"):
+            continue
+        run_dir = out / "runs" / row["run"]
+        if not (run_dir / "maps.npz").exists():
+            continue
+        seen.add(row["domain"])
+        try:
+            written.append(write_report(run_dir))
+        except SwarmtopoError as err:  # keep going: the tables matter more than one page
+            print(f"report for {run_dir}: {err}", file=sys.stderr)
+    return written
+
+
+def _section(name: str, out_root: Path) -> str:
+    text = (out_root / name / "results.md").read_text(encoding="utf-8")
+    text = re.sub(r"^(#+) ", lambda m: "#" + m.group(1) + " ", text, flags=re.M)  # one level down
+    # figures are linked relative to the experiment's folder
+    return re.sub(r"\]\(([^)/]+\.png)\)", lambda m: f"]({name}/{m.group(1)})", text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--only", nargs="+", choices=EXPERIMENTS, default=list(EXPERIMENTS), help="experiments to run")
+    p.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default: available cores)")
+    p.add_argument("--seeds", type=int, default=None, help="keep only the first N seeds (quick check)")
+    p.add_argument("--out", type=Path, default=Path("out/reproduce"), help="output folder (default out/reproduce)")
+    p.add_argument("--readme", type=Path, help=f"replace the text between {START} and {END} in this file")
+    args = p.parse_args(argv)
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    sections = []
+    for name in args.only:
+        exp = load_experiment(name)
+        if args.seeds is not None:
+            exp = dataclasses.replace(exp, seeds=exp.seeds[: max(1, args.seeds)])
+        update, close = _progress(name)
+        t0 = time.perf_counter()
+        try:
+            res = run_experiment(exp, args.out / name, jobs=args.jobs, progress=update)
+        finally:
+            close()
+        errors = sum(1 for r in res.rows if r.get("error"))
+        print(f"{name}: {len(res.rows)} runs in {time.perf_counter() - t0:.0f} s"
+              + (f", {errors} with an error" if errors else "") + f" -> {res.files['markdown']}")
+        if name in REPORTS_FOR:
+            for path in _reports(res, args.out / name):
+                print(f"  report {path}")
+        sections.append(_section(name, args.out))
+    seeds_note = "" if args.seeds is None else f" (first {args.seeds} seed(s) only)"
+    body = (f"Regenerated with `python scripts/reproduce.py`{seeds_note}.\n\n" + "\n".join(sections)).rstrip() + "\n"
+    results = args.out / "RESULTS.md"
+    results.write_text("# Results of the shipped experiments\n\n" + body, encoding="utf-8")
+    print(f"wrote {results}")
+    if args.readme is not None:
+        text = args.readme.read_text(encoding="utf-8")
+        if START not in text or END not in text:
+            print(f"{args.readme}: no {START} ... {END} markers; not changed", file=sys.stderr)
+            return 1
+        rel = args.out.resolve().relative_to(args.readme.resolve().parent) if args.out.resolve().is_relative_to(
+            args.readme.resolve().parent) else args.out
+        body_readme = re.sub(r"\]\(([^)]+\.png)\)", lambda m: f"]({rel.as_posix()}/{m.group(1)})", body)
+        new = text[: text.index(START) + len(START)] + "\n" + body_readme + text[text.index(END):]
+        args.readme.write_text(new, encoding="utf-8")
+        print(f"updated {args.readme}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

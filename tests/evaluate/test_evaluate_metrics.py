@@ -1,0 +1,337 @@
+"""Evaluation metrics on constructed maps whose answers are known in closed form."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from swarmtopo.errors import ParameterError, PlanningError
+from swarmtopo.evaluate import AgvdRoadmap, agvd_betti, evaluate_map, ground_truth
+from swarmtopo.grid import Grid
+from swarmtopo.logs import RobotLog
+
+H = 0.05
+
+
+def _grid(ny: int, nx: int, h: float = H) -> Grid:
+    return Grid(h, (0.0, 0.0), (ny, nx))
+
+
+def _two_squares() -> tuple[np.ndarray, Grid]:
+    """40 x 40 cells with two 8 x 8 square obstacles."""
+    occ = np.zeros((40, 40), dtype=bool)
+    occ[8:16, 8:16] = True
+    occ[24:32, 22:30] = True
+    return occ, _grid(40, 40)
+
+
+# --------------------------------------------------------------------------- perfect map
+
+
+@pytest.mark.parametrize("planner", ["agvd", "auto"])
+def test_perfect_map_gives_iou_one_and_zero_gvd_error(planner):
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid, name="two squares")
+    ev = evaluate_map(np.clip(truth.labels, 0, None), truth.gvd, truth, reference="edt", planner=planner)
+    assert ev.true_obstacles == 2 and ev.n_obstacles == 2 and ev.count_correct
+    assert ev.iou == (1.0, 1.0) and ev.mean_iou == 1.0
+    assert ev.agvd_error_mean_m == 0.0 and ev.agvd_error_p95_m == 0.0 and ev.agvd_error_max_m == 0.0
+    assert ev.agvd_cells_in_obstacles == 0
+    assert ev.agvd_betti == (1, 2) and ev.agvd_loops == (1, 1) and ev.agvd_topology_ok
+    assert ev.free_as_obstacle_fraction == 0.0 and ev.obstacle_as_free_fraction == 0.0
+    try:
+        import swarmtopo.topomap  # noqa: F401
+    except ImportError:
+        expected = "agvd-roadmap"
+    else:
+        expected = "agvd-roadmap" if planner == "agvd" else "swarmtopo.topomap"
+    assert ev.planning_method == expected
+    assert ev.planning_pairs == 100 and ev.planning_success == 1.0 and ev.planning_safe == 1.0
+    assert ev.nees is None
+    assert ev.map_correct
+
+
+def test_perfect_map_against_gvd_reference_when_available():
+    gvd = pytest.importorskip("swarmtopo.gvd")
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid)
+    ref = gvd.reference_gvd(truth.labels, grid)
+    ev = evaluate_map(np.clip(truth.labels, 0, None), ref, truth, planner=None)
+    assert ev.agvd_reference == "swarmtopo.gvd.reference_gvd"
+    assert ev.agvd_error_max_m == 0.0
+    assert ev.agvd_betti == gvd.betti_numbers(ref)
+
+
+def test_ground_truth_components_and_walls():
+    occ, grid = _two_squares()
+    occ[0:5, 30:35] = True  # attached to the bottom wall: not an interior obstacle
+    truth = ground_truth(occ, grid)
+    assert truth.n_obstacles == 2
+    assert set(np.unique(truth.labels)) == {-1, 0, 1, 2}
+    assert (truth.labels[0:5, 30:35] == -1).all()
+    assert (truth.sites[0:5, 30:35] == -1).all()  # nearest of the edges it touches: bottom
+    assert not truth.gvd[occ].any()
+    # a cell on the left edge is one cell (centre to centre) from the ring outside the grid
+    assert truth.clearance[20, 0] == pytest.approx(H)
+
+
+# --------------------------------------------------------------------------- segmentation IoU
+
+
+@pytest.mark.parametrize(("sx", "sy"), [(0, 0), (1, 0), (2, 0), (0, 3), (2, 2), (5, 1)])
+def test_shifted_obstacle_iou_is_the_analytic_overlap(sx, sy):
+    a = 10  # square side, cells
+    occ = np.zeros((40, 40), dtype=bool)
+    occ[12:12 + a, 12:12 + a] = True
+    seg = np.zeros((40, 40), dtype=np.int32)
+    seg[12 + sy:12 + sy + a, 12 + sx:12 + sx + a] = 1
+    truth = ground_truth(occ, _grid(40, 40))
+    ev = evaluate_map(seg, truth.gvd, truth, planner=None)
+    inter = (a - sx) * (a - sy)
+    expected = inter / (2 * a * a - inter)
+    assert ev.iou == (pytest.approx(expected, abs=1e-15),)
+    assert ev.mean_iou == pytest.approx(expected, abs=1e-15)
+
+
+def test_iou_takes_best_match_and_zero_without_overlap():
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid)
+    seg = np.zeros(occ.shape, dtype=np.int32)
+    seg[8:16, 8:12] = 1  # left half of obstacle 1: IoU 1/2
+    seg[8:16, 12:14] = 2  # a quarter: IoU 1/4
+    seg[35:38, 2:5] = 3  # overlaps nothing; obstacle 2 has no match
+    ev = evaluate_map(seg, truth.gvd, truth, planner=None)
+    assert ev.iou == (pytest.approx(0.5), 0.0)
+    assert ev.mean_iou == pytest.approx(0.25)
+    assert ev.n_obstacles == 3 and not ev.count_correct
+    # the map's segmented cells that are truly free: 9 cells of obstacle 3
+    assert ev.free_as_obstacle_fraction == pytest.approx(9 / (~occ).sum())
+    assert ev.obstacle_as_free_fraction == pytest.approx((128 - 48) / 128)
+
+
+def test_n_obstacles_overrides_labels():
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid)
+    ev = evaluate_map(np.clip(truth.labels, 0, None), truth.gvd, truth, n_obstacles=3, planner=None)
+    assert ev.n_obstacles == 3 and not ev.count_correct
+
+
+# --------------------------------------------------------------------------- AGVD geometry
+
+
+def _corridor() -> tuple[np.ndarray, Grid]:
+    """20 cells wide, 60 tall, no obstacle: the GVD in the middle rows is columns 9 and 10."""
+    return np.zeros((60, 20), dtype=bool), _grid(60, 20)
+
+
+def test_offset_line_has_the_offset_as_error_and_known_clearance():
+    occ, grid = _corridor()
+    truth = ground_truth(occ, grid)
+    assert truth.gvd[20:40, 9].all() and truth.gvd[20:40, 10].all()
+    assert not truth.gvd[20:40, :9].any() and not truth.gvd[20:40, 11:].any()
+    agvd = np.zeros(occ.shape, dtype=bool)
+    agvd[20:40, 13] = True  # three cells right of column 10
+    ev = evaluate_map(np.zeros(occ.shape, np.int32), agvd, truth, planner=None, reference="edt")
+    assert ev.agvd_error_mean_m == pytest.approx(3 * H)
+    assert ev.agvd_error_p95_m == pytest.approx(3 * H)
+    assert ev.agvd_error_max_m == pytest.approx(3 * H)
+    # column 13 to the ring just outside column 19: 7 cells between centres
+    assert ev.agvd_min_clearance_m == pytest.approx(7 * H)
+    assert ev.agvd_cells_in_obstacles == 0
+    assert ev.agvd_betti == (1, 0) and ev.agvd_topology_ok  # no obstacle, no loop
+
+
+def test_agvd_cells_inside_obstacles_are_counted_and_have_zero_clearance():
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid)
+    agvd = truth.gvd.copy()
+    agvd[10:13, 10] = True  # three cells inside obstacle 1
+    ev = evaluate_map(np.clip(truth.labels, 0, None), agvd, truth, planner=None, reference="edt")
+    assert ev.agvd_cells_in_obstacles == 3
+    assert ev.agvd_min_clearance_m == 0.0
+    assert ev.agvd_error_max_m > 0
+
+
+def test_empty_agvd_gives_nan_geometry():
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid)
+    ev = evaluate_map(np.clip(truth.labels, 0, None), np.zeros(occ.shape, bool), truth)
+    assert math.isnan(ev.agvd_error_mean_m) and math.isnan(ev.agvd_min_clearance_m)
+    assert ev.agvd_betti == (0, 0) and not ev.agvd_topology_ok
+    assert ev.planning_success == 0.0 and math.isnan(ev.planning_safe)
+    d = ev.to_dict()
+    assert d["agvd_error_mean_m"] is None and d["planning_safe"] is None
+
+
+# --------------------------------------------------------------------------- AGVD topology
+
+
+def _ring(mask: np.ndarray, y0: int, y1: int, x0: int, x1: int) -> None:
+    mask[y0, x0:x1 + 1] = mask[y1, x0:x1 + 1] = True
+    mask[y0:y1 + 1, x0] = mask[y0:y1 + 1, x1] = True
+
+
+def test_loops_must_enclose_exactly_one_obstacle_each():
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid)
+    seg = np.clip(truth.labels, 0, None)
+    good = np.zeros(occ.shape, dtype=bool)
+    _ring(good, 5, 19, 5, 19)
+    _ring(good, 21, 35, 19, 33)
+    good[19:22, 19] = True  # join the rings
+    ev = evaluate_map(seg, good, truth, planner=None)
+    assert ev.agvd_betti == (1, 2) and ev.agvd_loops == (1, 1) and ev.agvd_topology_ok
+
+    both = np.zeros(occ.shape, dtype=bool)
+    _ring(both, 3, 36, 3, 36)  # one loop around both obstacles
+    ev = evaluate_map(seg, both, truth, planner=None)
+    assert ev.agvd_betti == (1, 1) and ev.agvd_loops == (2,) and not ev.agvd_topology_ok
+
+    empty_loop = good.copy()
+    _ring(empty_loop, 30, 37, 2, 8)  # a loop around free space only
+    ev = evaluate_map(seg, empty_loop, truth, planner=None)
+    assert ev.agvd_betti == (2, 3) and 0 in ev.agvd_loops and not ev.agvd_topology_ok
+
+    split = good.copy()
+    split[19:22, 19] = False  # two components
+    ev = evaluate_map(seg, split, truth, planner=None)
+    assert ev.agvd_betti == (2, 2) and not ev.agvd_topology_ok
+
+
+def test_betti_numbers_match_gvd_module():
+    gvd = pytest.importorskip("swarmtopo.gvd")
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        m = rng.random((15, 17)) < 0.45
+        assert agvd_betti(m) == gvd.betti_numbers(m)
+
+
+# --------------------------------------------------------------------------- planning
+
+
+class _Refuses:
+    def plan(self, start, goal):
+        raise PlanningError("no")
+
+
+class _ThroughObstacle:
+    """Plans every pair through the centre of the first square (an unsafe path)."""
+
+    def plan(self, start, goal):
+        return np.array([start, [0.6, 0.6], goal])
+
+
+class _PathObject:
+    def __init__(self, pts):
+        self.points = pts
+
+
+class _Straight:
+    def plan(self, start, goal):
+        return _PathObject(np.array([start, goal]))
+
+
+def test_planning_counts_planned_and_safe_paths():
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid)
+    seg = np.clip(truth.labels, 0, None)
+    ev = evaluate_map(seg, truth.gvd, truth, planner=_Refuses(), n_pairs=10)
+    assert (ev.planning_pairs, ev.planning_planned, ev.planning_safe_paths) == (10, 0, 0)
+    assert ev.planning_success == 0.0 and math.isnan(ev.planning_safe)
+    ev = evaluate_map(seg, truth.gvd, truth, planner=_ThroughObstacle(), n_pairs=10)
+    assert ev.planning_success == 1.0 and ev.planning_safe == 0.0
+    ev = evaluate_map(seg, truth.gvd, truth, planner=None)
+    assert ev.planning_pairs == 0 and math.isnan(ev.planning_success) and ev.planning_method == "none"
+
+
+def test_planning_pairs_are_fixed_by_the_seed():
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid)
+    seg = np.clip(truth.labels, 0, None)
+    a = evaluate_map(seg, truth.gvd, truth, planner=_Straight(), n_pairs=50, seed=7)
+    b = evaluate_map(seg, truth.gvd, truth, planner=_Straight(), n_pairs=50, seed=7)
+    assert a.planning_safe_paths == b.planning_safe_paths
+    assert 0 < a.planning_safe < 1  # some straight lines cross an obstacle, some do not
+
+
+def test_agvd_roadmap_paths_stay_on_the_map():
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid)
+    road = AgvdRoadmap(truth.gvd, np.clip(truth.labels, 0, None), grid)
+    path = road.plan(np.array([0.1, 0.1]), np.array([1.9, 1.9]))
+    assert path.shape[1] == 2 and np.allclose(path[0], [0.1, 0.1]) and np.allclose(path[-1], [1.9, 1.9])
+    with pytest.raises(PlanningError):
+        road.plan(np.array([0.6, 0.6]), np.array([1.9, 1.9]))  # start inside obstacle 1
+
+
+# --------------------------------------------------------------------------- failure indicators
+
+
+def test_a_missed_gap_is_reported():
+    """Two obstacles 4 cells apart; a map that merges them misses the gap."""
+    occ = np.zeros((40, 60), dtype=bool)
+    occ[12:28, 10:28] = True
+    occ[12:28, 32:50] = True  # gap: columns 28..31
+    grid = _grid(40, 60)
+    truth = ground_truth(occ, grid)
+    ev = evaluate_map(np.clip(truth.labels, 0, None), truth.gvd, truth, planner=None)
+    narrow = ev.passages[0]
+    assert narrow.sites == (1, 2) and narrow.width_m == pytest.approx(4 * H) and narrow.crossed
+    assert ev.narrowest_passage_m == pytest.approx(4 * H) and ev.narrowest_passage_crossed is True
+
+    merged = occ.copy()
+    merged[12:28, 28:32] = True
+    mtruth = ground_truth(merged, grid)
+    seg = np.clip(mtruth.labels, 0, None)
+    ev = evaluate_map(seg, mtruth.gvd, truth, planner=None)
+    assert ev.n_obstacles == 1 and not ev.count_correct
+    assert ev.narrowest_passage_crossed is False
+    truth_passage = [p for p in ev.passages if p.sites == (1, 2)][0]
+    assert not truth_passage.crossed
+    assert ev.free_as_obstacle_fraction == pytest.approx(16 * 4 / (~occ).sum())
+    assert ev.iou == (pytest.approx(16 * 18 / (16 * 40)), pytest.approx(16 * 18 / (16 * 40)))
+
+
+# --------------------------------------------------------------------------- NEES and validation
+
+
+def test_nees_from_a_log_with_true_positions():
+    k = 6
+    sigma = 0.1
+    cov = np.tile(np.eye(2) * sigma**2, (k, 1, 1))
+    mean = np.zeros((k, 2))
+    true = np.column_stack([np.full(k, sigma), np.zeros(k)])  # one sigma off: NEES 1
+    log = RobotLog(np.zeros(k, np.int64), np.arange(k, dtype=float), mean, cov, true)
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid)
+    ev = evaluate_map(np.clip(truth.labels, 0, None), truth.gvd, truth, planner=None, log=log)
+    assert ev.nees == pytest.approx(1.0)
+    no_truth = RobotLog(np.zeros(k, np.int64), np.arange(k, dtype=float), mean, cov, None)
+    ev = evaluate_map(np.clip(truth.labels, 0, None), truth.gvd, truth, planner=None, log=no_truth)
+    assert ev.nees is None and ev.to_dict()["nees"] is None
+
+
+def test_bad_arrays_raise_parameter_errors():
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid)
+    with pytest.raises(ParameterError, match="obstacles: expected shape"):
+        evaluate_map(np.zeros((3, 3), np.int32), truth.gvd, truth)
+    with pytest.raises(ParameterError, match="agvd"):
+        evaluate_map(np.zeros(occ.shape, np.int32), np.full(occ.shape, 0.5), truth)
+    with pytest.raises(ParameterError, match="integer obstacle labels"):
+        evaluate_map(np.zeros(occ.shape), truth.gvd, truth)
+    with pytest.raises(ParameterError, match="n_pairs"):
+        evaluate_map(np.zeros(occ.shape, np.int32), truth.gvd, truth, n_pairs=-1)
+
+
+def test_to_dict_has_the_contract_keys():
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid)
+    d = evaluate_map(np.clip(truth.labels, 0, None), truth.gvd, truth, n_pairs=5).to_dict()
+    for key in ("true_obstacles", "n_obstacles", "count_correct", "iou", "mean_iou", "agvd_error_mean_m",
+                "agvd_error_p95_m", "agvd_error_max_m", "agvd_cells_in_obstacles", "agvd_min_clearance_m",
+                "agvd_betti", "agvd_topology_ok", "planning_success", "planning_safe", "nees"):
+        assert key in d
+    assert d["agvd_betti"] == [1, 2] and d["iou"] == [1.0, 1.0]

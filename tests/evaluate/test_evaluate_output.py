@@ -1,0 +1,122 @@
+"""Evaluating output folders (summary.json + maps.npz) and the ``swarmtopo evaluate`` command."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from swarmtopo.cli import main
+from swarmtopo.domain import load_domain, rasterize
+from swarmtopo.errors import DomainError, ParameterError
+from swarmtopo.evaluate import (
+    evaluate_and_write,
+    evaluate_output,
+    format_evaluation,
+    ground_truth,
+    load_evaluation,
+)
+from swarmtopo.logs import RobotLog, write_log
+
+H = 0.1
+
+
+def _write_out(out, domain_name: str = "square-3", h: float = H, *, perfect: bool = True):
+    """An output folder built by hand from the exact map (no pipeline needed)."""
+    domain = load_domain(domain_name)
+    occ = rasterize(domain, h)
+    truth = ground_truth(occ.occupied, occ.grid, name=domain.name)
+    labels = np.clip(truth.labels, 0, None).astype(np.int32)
+    if not perfect:
+        labels = np.zeros_like(labels)
+    out.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(out / "maps.npz", p_free=np.where(occ.occupied, 0.0, 0.9), obstacles=labels,
+                        agvd=truth.gvd, boundary=np.zeros_like(labels), distance=truth.clearance,
+                        sites=truth.sites)
+    summary = {"version": "test", "source": "log", "n_obstacles": int(labels.max()), "delta_opt": 0.5,
+               "alpha_opt": 0.5, "barcode": [], "grid": occ.grid.to_dict(), "agvd": {"cells": int(truth.gvd.sum())},
+               "parameters": {"resolution": h}, "timings_s": {}, "domain": domain.to_dict()}
+    (out / "summary.json").write_text(json.dumps(summary))
+    return out, truth
+
+
+def test_hand_made_folder_uses_the_domain_recorded_in_the_summary(tmp_path):
+    out, truth = _write_out(tmp_path / "out")
+    ev = evaluate_output(out, n_pairs=20)  # domain from summary.json (preset:square-3)
+    assert ev.domain == "square-3" and ev.true_obstacles == 3 and ev.count_correct
+    assert ev.mean_iou == 1.0 and ev.agvd_error_max_m == 0.0 and ev.agvd_topology_ok
+    assert ev.nees is None  # no log.npz
+
+
+def test_pipeline_on_the_exact_map_scores_perfectly(tmp_path):
+    pipeline = pytest.importorskip("swarmtopo.pipeline")
+    domain = load_domain("square-3")
+    result = pipeline.build_from_occupancy(rasterize(domain, 0.04), pipeline.BuildParams(resolution=0.04),
+                                           domain=domain)
+    pipeline.write_outputs(result, tmp_path, figures=False)
+    ev = evaluate_output(tmp_path, domain="square-3")
+    assert ev.count_correct and ev.iou == (1.0, 1.0, 1.0)
+    assert ev.agvd_cells_in_obstacles == 0 and ev.agvd_topology_ok
+    assert ev.agvd_error_max_m <= 0.04 + 1e-12
+    assert ev.planning_success == 1.0 and ev.planning_safe == 1.0
+    assert ev.narrowest_passage_crossed is True
+
+
+def test_grid_mismatch_is_a_domain_error(tmp_path):
+    out, _ = _write_out(tmp_path / "out")
+    with pytest.raises(DomainError, match=r"summary\.json: grid .* does not match domain 'arena'"):
+        evaluate_output(out, domain="arena")
+
+
+def test_missing_or_malformed_files_name_the_file(tmp_path):
+    with pytest.raises(ParameterError, match=r"summary\.json: no such file"):
+        evaluate_output(tmp_path, domain="square-3")
+    out, _ = _write_out(tmp_path / "out")
+    (out / "maps.npz").unlink()
+    with pytest.raises(ParameterError, match=r"maps\.npz: no such file"):
+        evaluate_output(out)
+    (out / "summary.json").write_text("{not json")
+    with pytest.raises(ParameterError, match=r"summary\.json: cannot read summary"):
+        evaluate_output(out)
+
+
+def test_log_npz_gives_the_nees(tmp_path):
+    out, _ = _write_out(tmp_path / "out")
+    k = 4
+    cov = np.tile(np.eye(2) * 0.04, (k, 1, 1))
+    mean = np.full((k, 2), 1.0)
+    true = mean + np.array([0.2, 0.0])  # one sigma: NEES 1
+    write_log(RobotLog(np.zeros(k, np.int64), np.arange(k, dtype=float), mean, cov, true), out / "log.npz")
+    assert evaluate_output(out, n_pairs=5).nees == pytest.approx(1.0)
+    assert evaluate_output(out, log=False, planner=None).nees is None
+
+
+def test_evaluate_and_write(tmp_path):
+    out, _ = _write_out(tmp_path / "out", perfect=False)
+    ev = evaluate_and_write(out, "square-3")
+    d = load_evaluation(out)
+    assert d == json.loads(json.dumps(ev.to_dict()))
+    assert d["n_obstacles"] == 0 and d["count_correct"] is False and d["iou"] == [0.0, 0.0, 0.0]
+    assert "mean IoU" in format_evaluation(d)
+
+
+def test_cli_evaluate_writes_json_and_prints_a_table(tmp_path, capsys):
+    out, _ = _write_out(tmp_path / "out")
+    assert main(["evaluate", str(out), "--domain", "square-3", "--pairs", "10"]) == 0
+    text = capsys.readouterr().out
+    assert "obstacles (map / true)" in text and "evaluation.json" in text
+    d = json.loads((out / "evaluation.json").read_text())
+    for key in ("true_obstacles", "n_obstacles", "count_correct", "iou", "mean_iou", "agvd_error_mean_m",
+                "agvd_error_p95_m", "agvd_error_max_m", "agvd_cells_in_obstacles", "agvd_min_clearance_m",
+                "agvd_betti", "agvd_topology_ok", "planning_success", "planning_safe", "nees"):
+        assert key in d
+    assert d["planning_pairs"] == 10
+
+
+def test_cli_evaluate_bad_input_exits_2_with_one_line(tmp_path, capsys):
+    out, _ = _write_out(tmp_path / "out")
+    assert main(["evaluate", str(out), "--domain", "arena"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("swarmtopo evaluate: error:") and "\n" not in err
+    assert main(["evaluate", str(tmp_path / "nowhere")]) == 2
