@@ -15,6 +15,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/swarmtopo run arena -o out/demo
+	$(BIN)/swarmtopo report out/demo
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
@@ -22,6 +23,10 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_simulate.py
 	$(BIN)/python benchmarks/bench_pipeline.py
+
+reproduce: $(STAMP)
+	$(BIN)/python scripts/reproduction_table.py
+	$(BIN)/python scripts/reproduce.py --readme README.md
 
 clean:
 	rm -rf out .pytest_cache

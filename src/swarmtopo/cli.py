@@ -239,6 +239,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         ax = plot.plot_log(log, domain)
         plot.save_figure(ax.figure, out / "figures" / "trajectories.png")
     _report_build(result, out)
+    if not args.no_evaluate:
+        from .evaluate import evaluate_and_write, format_evaluation
+
+        print(format_evaluation(evaluate_and_write(out, domain, log=log)))
     return 0
 
 
@@ -283,6 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help="output folder")
     _add_sim_options(p)
     _add_build_options(p)
+    p.add_argument("--no-evaluate", action="store_true", help="skip OUT/evaluation.json (the comparison with the true map)")
     p.set_defaults(func=cmd_run)
     _register_extra(sub)
     return parser
