@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import re
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -115,9 +116,17 @@ def main(argv: list[str] | None = None) -> int:
         if START not in text or END not in text:
             print(f"{args.readme}: no {START} ... {END} markers; not changed", file=sys.stderr)
             return 1
-        rel = args.out.resolve().relative_to(args.readme.resolve().parent) if args.out.resolve().is_relative_to(
-            args.readme.resolve().parent) else args.out
-        body_readme = re.sub(r"\]\(([^)]+\.png)\)", lambda m: f"]({rel.as_posix()}/{m.group(1)})", body)
+        # figures the README links are copied next to it (out/ is not committed)
+        fig_dir = args.readme.resolve().parent / "docs" / "results"
+
+        def copy_figure(m: re.Match) -> str:
+            src = args.out / m.group(1)
+            dst = fig_dir / m.group(1).replace("/", "-")
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(src, dst)
+            return f"]({dst.relative_to(args.readme.resolve().parent).as_posix()})"
+
+        body_readme = re.sub(r"\]\(([^)]+\.png)\)", copy_figure, body)
         new = text[: text.index(START) + len(START)] + "\n" + body_readme + text[text.index(END):]
         args.readme.write_text(new, encoding="utf-8")
         print(f"updated {args.readme}")
