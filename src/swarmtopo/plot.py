@@ -162,6 +162,8 @@ def plot_barcode(bars: list[dict], ax: "Axes | None" = None, *, delta_min: float
     `bars` is the ``summary.json`` form: dicts with ``dim``, ``birth`` and ``death`` (None for
     an arrow).
     """
+    from matplotlib.collections import LineCollection
+
     ax = new_axes(ax, figsize=(7, 5))
     order = sorted(bars, key=lambda b: (b["dim"], b["birth"], -(b["death"] or 99)))
     y = 0
@@ -171,14 +173,16 @@ def plot_barcode(bars: list[dict], ax: "Axes | None" = None, *, delta_min: float
         if not group:
             continue
         start = y
-        for b in group:
-            end = delta_max if b["death"] is None else b["death"]
-            colour = "C0" if dim == 0 else "C3"
-            ax.plot([b["birth"], end], [y, y], color=colour, lw=2)
+        colour = "C0" if dim == 0 else "C3"
+        rows = np.arange(start, start + len(group))
+        ends = [delta_max if b["death"] is None else b["death"] for b in group]
+        segments = [[(b["birth"], r), (e, r)] for b, r, e in zip(group, rows, ends)]
+        ax.add_collection(LineCollection(segments, colors=colour, linewidths=2 if len(group) < 200 else 1))
+        for b, r in zip(group, rows):
             if b["death"] is None:
-                ax.annotate("", xy=(delta_max + 0.03, y), xytext=(delta_max - 0.01, y),
+                ax.annotate("", xy=(delta_max + 0.03, r), xytext=(delta_max - 0.01, r),
                             arrowprops={"arrowstyle": "->", "color": colour, "lw": 1.5})
-            y += 1
+        y += len(group)
         ticks.append((start + y - 1) / 2)
         labels.append(f"$H_{dim}$ ({len(group)})")
         y += 2

@@ -26,14 +26,13 @@ outside the grid are not obstacle cells, so wall cells on the grid edge are boun
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
 
 from .errors import ParameterError, TopologyError
-from .topology import obstacle_mask
+from .topology import obstacle_mask, unit_interval
 
 __all__ = ["Segmentation", "segment_obstacles", "segment_occupancy", "obstacle_boundary"]
 
@@ -132,16 +131,6 @@ def _label_components(mask: np.ndarray) -> tuple[np.ndarray, int]:
     return lut[raw], int(interior.size)
 
 
-def _validate_threshold(name: str, value: object) -> float:
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(f"{name} must be a number in [0, 1], got {value!r}") from exc
-    if not (math.isfinite(v) and 0.0 <= v <= 1.0):
-        raise ParameterError(f"{name} must be a number in [0, 1], got {value!r}")
-    return v
-
-
 def _segment_mask(mask: np.ndarray, alpha: float, n_obstacles: int | None) -> Segmentation:
     labels, n = _label_components(mask)
     if n_obstacles is not None and n != n_obstacles:
@@ -192,9 +181,9 @@ def segment_obstacles(
     if alpha is None and delta is None:
         raise ParameterError("segment_obstacles needs alpha (or delta), got neither")
     if alpha is not None:
-        alpha = _validate_threshold("alpha", alpha)
+        alpha = unit_interval("alpha", alpha)
     if delta is not None:
-        delta = _validate_threshold("delta", delta)
+        delta = unit_interval("delta", delta)
         if alpha is not None and abs((1.0 - alpha) - delta) > 1e-12:
             raise ParameterError(f"alpha and delta must satisfy alpha = 1 - delta, got alpha={alpha!r}, delta={delta!r}")
         if alpha is None:

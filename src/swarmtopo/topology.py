@@ -203,7 +203,8 @@ def _validate_p_free(p_free: object) -> np.ndarray:
     return arr
 
 
-def _validate_delta(name: str, value: object) -> float:
+def unit_interval(name: str, value: object) -> float:
+    """`value` as a float in [0, 1], else ParameterError naming `name` (thresholds, deltas)."""
     try:
         v = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError) as exc:
@@ -214,8 +215,8 @@ def _validate_delta(name: str, value: object) -> float:
 
 
 def _validate_range(delta_min: object, delta_max: object) -> tuple[float, float]:
-    lo = _validate_delta("delta_min", delta_min)
-    hi = _validate_delta("delta_max", delta_max)
+    lo = unit_interval("delta_min", delta_min)
+    hi = unit_interval("delta_max", delta_max)
     if not lo < hi:
         raise ParameterError(f"delta_min must be < delta_max, got delta_min={lo!r}, delta_max={hi!r}")
     return lo, hi
@@ -278,7 +279,7 @@ def obstacle_mask(p_free: np.ndarray, *, delta: float) -> np.ndarray:
     ndarray, shape (ny, nx), bool
         True on obstacle (low free-probability) cells.
     """
-    d = _validate_delta("delta", delta)
+    d = unit_interval("delta", delta)
     return cell_values(p_free) > d
 
 
