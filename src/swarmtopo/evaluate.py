@@ -12,7 +12,8 @@ the domain rasterised on the *same* grid. The metrics are:
 - **AGVD topology**: the Betti numbers of the AGVD and whether its loops and the true obstacles
   correspond one to one;
 - **planning**: over a fixed-seed set of random start/goal pairs in true free space, the fraction
-  the roadmap plans and the fraction of planned paths that are collision-free;
+  the roadmap (by default :class:`swarmtopo.topomap.TopoMap`) plans and the fraction of planned
+  paths that are collision-free;
 - **localisation**: the NEES of the log, when it carries true positions;
 - **failure indicators** (paper Fig. 8): the fraction of the true free area that the map takes for
   obstacle and, for every passage between two true obstacles (or an obstacle and a wall), its
@@ -23,7 +24,8 @@ The true discrete GVD
 The sites of the exact map are the true interior obstacles ``1..N`` and the four domain edges
 (``-1`` bottom, ``-2`` right, ``-3`` top, ``-4`` left, the paper's ``dD_j``); the area outside
 the grid counts as occupied, and occupied cells connected to the grid boundary belong to the
-nearest edge among those their component touches (as in :mod:`swarmtopo.gvd`). Every free cell
+nearest edge among those their component touches (the rule of :mod:`swarmtopo.gvd`,
+:func:`~swarmtopo.gvd.wall_edge_labels`, whose edge ``k`` is site ``-k`` here). Every free cell
 takes the site of its nearest occupied cell (Euclidean feature transform between cell centres);
 the GVD is the set of free cells with a free 4-neighbour of another site (both sides of each
 such boundary). ``swarmtopo.gvd.reference_gvd`` (the same construction) is used instead for the
@@ -47,7 +49,7 @@ import numpy as np
 from scipy import ndimage
 
 from ._io import atomic_write, json_default
-from .errors import DomainError, ParameterError, PlanningError, SwarmtopoError
+from .errors import DomainError, ParameterError, PlanningError
 from .grid import Grid
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -59,7 +61,6 @@ __all__ = [
     "GroundTruth",
     "Passage",
     "Planner",
-    "AgvdRoadmap",
     "ground_truth",
     "agvd_betti",
     "domain_from_summary",
@@ -163,8 +164,8 @@ class Evaluation:
     planning_safe : float
         ``planning_safe_paths / planning_planned`` (NaN when nothing was planned).
     planning_method : str
-        The planner used (``"swarmtopo.topomap"``, or ``"agvd-roadmap"``, this module's
-        stand-in) or ``"none"``.
+        The planner used: ``"swarmtopo.topomap"``, the class name of another planner object, or
+        ``"none"``.
     nees : float or None
         Mean NEES of the log (2 degrees of freedom), None without true positions.
     free_as_obstacle_fraction : float
@@ -316,6 +317,8 @@ def ground_truth(occupied: np.ndarray, grid: Grid, *, name: str = "") -> GroundT
     -------
     GroundTruth
     """
+    from .gvd import wall_edge_labels
+
     occ = _bool_array(occupied, "occupied", grid.shape)
     h = grid.resolution
     labels, n = _interior_components(occ)
@@ -328,7 +331,8 @@ def ground_truth(occupied: np.ndarray, grid: Grid, *, name: str = "") -> GroundT
     site_pad[:, -1] = -2  # right
     site_pad[0, :] = -1  # bottom (corners included)
     site_pad[-1, :] = -3  # top (corners included)
-    site_pad[1:-1, 1:-1] = _wall_sites(labels)
+    edge = wall_edge_labels(labels)  # 1..4 (bottom, right, top, left) on the cells labelled -1
+    site_pad[1:-1, 1:-1] = np.where(edge > 0, -edge, labels)
     dist, (fy, fx) = ndimage.distance_transform_edt(~pad, sampling=h, return_indices=True)
     sites = site_pad[fy, fx][1:-1, 1:-1].astype(np.int32)
     clearance = np.where(occ, 0.0, dist[1:-1, 1:-1]).astype(np.float64)
@@ -338,28 +342,6 @@ def ground_truth(occupied: np.ndarray, grid: Grid, *, name: str = "") -> GroundT
         gvd[a] = True
         gvd[b] = True
     return GroundTruth(grid, occ, labels, n, sites, clearance, gvd, name)
-
-
-def _wall_sites(labels: np.ndarray) -> np.ndarray:
-    """`labels` with every boundary-connected cell (-1) given the site of the nearest grid edge
-    among those its 4-connected component touches (ties: bottom, right, top, left)."""
-    out = labels.astype(np.int32, copy=True)
-    wall = labels < 0
-    if not wall.any():
-        return out
-    ny, nx = labels.shape
-    comp, n = ndimage.label(wall, structure=_FOUR)
-    touches = np.zeros((4, n + 1), dtype=bool)
-    touches[0, comp[0]] = True
-    touches[1, comp[:, -1]] = True
-    touches[2, comp[-1]] = True
-    touches[3, comp[:, 0]] = True
-    touches[:, 0] = False
-    iy, ix = np.nonzero(wall)
-    d = np.stack([iy, nx - 1 - ix, ny - 1 - iy, ix]).astype(np.int64)
-    d = np.where(touches[:, comp[iy, ix]], d, np.int64(1) << 40)
-    out[iy, ix] = -(np.argmin(d, axis=0).astype(np.int32) + 1)
-    return out
 
 
 def _interior_components(occ: np.ndarray) -> tuple[np.ndarray, int]:
@@ -422,102 +404,6 @@ class Planner(Protocol):
     """Anything with ``plan(start, goal)`` returning waypoints (metres) or raising PlanningError."""
 
     def plan(self, start: np.ndarray, goal: np.ndarray) -> Any: ...
-
-
-class AgvdRoadmap:
-    """A minimal roadmap planner on the AGVD cells: the stand-in for :mod:`swarmtopo.topomap`.
-
-    Used (``planner="auto"``) only when ``swarmtopo.topomap`` cannot be imported, or on request
-    (``planner="agvd"``), e.g. to check the roadmap independently of that module. The roadmap
-    is the 8-connected graph of the AGVD cells (edge length the distance between cell centres);
-    the start and the goal are joined to the nearest AGVD cell that they see in a straight line
-    through the map's free cells (obstacle label 0).
-
-    Parameters
-    ----------
-    agvd : (ny, nx) ndarray of bool
-    obstacles : (ny, nx) ndarray of int
-        The map's obstacle labels (0 free).
-    grid : Grid
-    n_candidates : int, optional
-        How many nearest AGVD cells are tried for each connection.
-    """
-
-    def __init__(self, agvd: np.ndarray, obstacles: np.ndarray, grid: Grid, *, n_candidates: int = 32) -> None:
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
-        from scipy.spatial import cKDTree
-
-        self.grid = grid
-        self.free = np.asarray(obstacles) == 0
-        mask = np.asarray(agvd, dtype=bool) & self.free
-        self.cells = np.argwhere(mask)  # (K, 2) iy, ix
-        self.n_candidates = int(n_candidates)
-        k = len(self.cells)
-        index = -np.ones(mask.shape, dtype=np.int64)
-        index[mask] = np.arange(k)
-        self.points = np.stack([grid.x_centers[self.cells[:, 1]], grid.y_centers[self.cells[:, 0]]], axis=1) \
-            if k else np.zeros((0, 2))
-        rows, cols, w = [], [], []
-        ny, nx = mask.shape
-        h = grid.resolution
-        for dy, dx in ((0, 1), (1, -1), (1, 0), (1, 1)):
-            a = self.cells
-            by, bx = a[:, 0] + dy, a[:, 1] + dx
-            ok = (by >= 0) & (by < ny) & (bx >= 0) & (bx < nx)
-            ok[ok] = mask[by[ok], bx[ok]]
-            rows.append(index[a[ok, 0], a[ok, 1]])
-            cols.append(index[by[ok], bx[ok]])
-            w.append(np.full(int(ok.sum()), h * math.hypot(dy, dx)))
-        r = np.concatenate(rows) if rows else np.zeros(0, np.int64)
-        c = np.concatenate(cols) if cols else np.zeros(0, np.int64)
-        ww = np.concatenate(w) if w else np.zeros(0)
-        self.graph = coo_matrix((np.concatenate([ww, ww]), (np.concatenate([r, c]), np.concatenate([c, r]))),
-                                shape=(k, k)).tocsr()
-        self.n_comp, self.comp = connected_components(self.graph, directed=False) if k else (0, np.zeros(0, int))
-        self.tree = cKDTree(self.points) if k else None
-
-    def _attach(self, p: np.ndarray) -> int:
-        if self.tree is None:
-            raise PlanningError("the AGVD is empty")
-        k = min(self.n_candidates, len(self.points))
-        _, idx = self.tree.query(p, k=k)
-        for i in np.atleast_1d(idx):
-            if _segment_free(self.free, self.grid, p, self.points[i]):
-                return int(i)
-        raise PlanningError(f"no AGVD cell in sight of ({p[0]:.3f}, {p[1]:.3f})")
-
-    def plan(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
-        """Waypoints ``(K, 2)`` float64 in metres from `start` to `goal` through the AGVD.
-
-        Raises
-        ------
-        PlanningError
-            When an end is not free in the map, sees no AGVD cell, or the two AGVD cells lie in
-            different components.
-        """
-        from scipy.sparse.csgraph import dijkstra
-
-        start = np.asarray(start, dtype=np.float64)
-        goal = np.asarray(goal, dtype=np.float64)
-        for name, p in (("start", start), ("goal", goal)):
-            iy, ix = self.grid.index_of(p[0], p[1])
-            if not (self.grid.contains_index(iy, ix) and self.free[iy, ix]):
-                raise PlanningError(f"{name} ({p[0]:.3f}, {p[1]:.3f}) is not free in the map")
-        s, g = self._attach(start), self._attach(goal)
-        if self.comp[s] != self.comp[g]:
-            raise PlanningError("start and goal reach different components of the AGVD")
-        _, pred = dijkstra(self.graph, directed=False, indices=s, return_predecessors=True)
-        chain = [g]
-        while chain[-1] != s:
-            chain.append(int(pred[chain[-1]]))
-        chain.reverse()
-        return np.vstack([start, self.points[chain], goal])
-
-
-def _segment_free(free: np.ndarray, grid: Grid, a: np.ndarray, b: np.ndarray) -> bool:
-    """True when every sample (spacing h/4) of the segment ``a -> b`` lies in a `free` cell."""
-    return bool(_polyline_free(free, grid, np.vstack([a, b])))
 
 
 def _polyline_free(free: np.ndarray, grid: Grid, pts: np.ndarray) -> bool:
@@ -705,11 +591,10 @@ def evaluate_map(obstacles: np.ndarray, agvd: np.ndarray, truth: GroundTruth | O
         The exact map on the same grid (``rasterize(domain, h)`` or :func:`ground_truth`).
     n_obstacles : int, optional
         The map's ``N_O``; default the largest label of `obstacles`.
-    planner : object with ``plan(start, goal)``, ``"auto"``, ``"agvd"`` or None, optional
+    planner : object with ``plan(start, goal)``, ``"auto"`` or None, optional
         The roadmap planner to test. ``"auto"`` (default) builds the roadmap of
-        :mod:`swarmtopo.topomap` on the map (``TopoMap.from_arrays``) when that module exists,
-        else :class:`AgvdRoadmap`; ``"agvd"`` always uses :class:`AgvdRoadmap`; None skips the
-        planning metric (NaN).
+        :mod:`swarmtopo.topomap` on the map (``TopoMap.from_arrays``); None skips the planning
+        metric (NaN).
     log : RobotLog, optional
         The log, for the NEES.
     n_pairs : int, optional
@@ -726,7 +611,7 @@ def evaluate_map(obstacles: np.ndarray, agvd: np.ndarray, truth: GroundTruth | O
     Raises
     ------
     ParameterError
-        For arrays of the wrong shape or dtype.
+        For arrays of the wrong shape or dtype, or an unknown `planner` string.
     """
     if not isinstance(truth, GroundTruth):
         truth = ground_truth(truth.occupied, truth.grid, name=getattr(truth, "name", ""))
@@ -810,63 +695,21 @@ def _make_planner(planner: Any, mask: np.ndarray, seg: np.ndarray, grid: Grid) -
     if planner is None:
         return None, "none"
     if isinstance(planner, str):
-        if planner == "auto":
-            try:
-                from .topomap import TopoMap
-            except ImportError:  # swarmtopo.topomap not installed: this module's stand-in
-                planner = "agvd"
-            else:
-                # AGVD cells inside the map's own obstacles cannot be roadmap cells
-                return TopoMap.from_arrays(mask & (seg == 0), seg, grid), "swarmtopo.topomap"
-        if planner != "agvd":
-            raise ParameterError(f"planner: expected a planner object, 'auto', 'agvd' or None, got {planner!r}")
-        return AgvdRoadmap(mask, seg, grid), "agvd-roadmap"
+        if planner != "auto":
+            raise ParameterError(f"planner: expected a planner object, 'auto' or None, got {planner!r}")
+        from .topomap import TopoMap
+
+        # AGVD cells inside the map's own obstacles cannot be roadmap cells
+        return TopoMap.from_arrays(mask & (seg == 0), seg, grid), "swarmtopo.topomap"
     return planner, _planner_name(planner)
 
 
 def _planner_name(planner: Any) -> str:
-    if isinstance(planner, AgvdRoadmap):
-        return "agvd-roadmap"
     mod = type(planner).__module__ or ""
     return "swarmtopo.topomap" if mod.startswith("swarmtopo.topomap") else type(planner).__qualname__
 
 
 # --------------------------------------------------------------------------- output folders
-
-
-def _load_maps(out: Path, shape: tuple[int, int]) -> dict[str, np.ndarray]:
-    path = out / "maps.npz"
-    if not path.exists():
-        raise ParameterError(f"{path}: no such file (expected the output folder of 'swarmtopo build' or 'run')")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            maps = {k: z[k] for k in z.files}
-    except (OSError, ValueError) as err:
-        raise ParameterError(f"{path}: cannot read maps: {err}") from err
-    for key in ("obstacles", "agvd"):
-        if key not in maps:
-            raise ParameterError(f"{path}: missing array {key!r}; expected p_free, obstacles, agvd, ...")
-        if maps[key].shape != tuple(shape):
-            raise ParameterError(f"{path}: array {key!r} has shape {maps[key].shape}, expected {tuple(shape)} "
-                                 f"(the grid of summary.json)")
-    return maps
-
-
-def _load_summary(out: Path) -> dict[str, Any]:
-    path = out / "summary.json"
-    if not path.exists():
-        raise ParameterError(f"{path}: no such file (expected the output folder of 'swarmtopo build' or 'run')")
-    try:
-        summary = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ParameterError(f"{path}: cannot read summary: {err}") from err
-    if not isinstance(summary, dict) or "grid" not in summary:
-        raise ParameterError(f"{path}: missing field 'grid'")
-    try:
-        Grid.from_dict(summary["grid"])
-    except (KeyError, TypeError, ValueError, SwarmtopoError) as err:
-        raise ParameterError(f"{path}: field 'grid': expected {{resolution, origin, shape}}, got {summary['grid']!r}") from err
-    return summary
 
 
 def _same_grid(a: Grid, b: Grid) -> bool:
@@ -915,10 +758,8 @@ def _resolve_log(out: Path, log: RobotLog | str | Path | None | bool) -> RobotLo
 def _planner_for(out: Path, planner: Any) -> Any:
     if planner != "auto":
         return planner
-    try:
-        from .topomap import TopoMap
-    except ImportError:
-        return "agvd"  # swarmtopo.topomap not installed: this module's stand-in
+    from .topomap import TopoMap
+
     return TopoMap.load(out)
 
 
@@ -938,8 +779,8 @@ def evaluate_output(out_dir: str | Path, *, domain: Domain | str | Path | None =
         The log for the NEES; None or True reads ``OUT/log.npz`` when present, False skips it.
     planner : optional
         ``"auto"`` (default): ``TopoMap.load(OUT)`` from :mod:`swarmtopo.topomap` (its saved
-        ``topomap.json`` when present, else rebuilt from the AGVD) when that module exists, else
-        :class:`AgvdRoadmap`; or a planner object, ``"agvd"`` or None.
+        ``topomap.json`` when present, else rebuilt from the AGVD); or a planner object or None,
+        as for :func:`evaluate_map`.
     n_pairs, seed : int, optional
         Start/goal pairs of the planning metric.
 
@@ -950,14 +791,16 @@ def evaluate_output(out_dir: str | Path, *, domain: Domain | str | Path | None =
     Raises
     ------
     ParameterError
-        For a missing or malformed ``summary.json``/``maps.npz``.
+        For a missing or malformed ``summary.json``/``maps.npz`` (see
+        :func:`swarmtopo.pipeline.load_maps`).
     DomainError
         For an unknown domain or one whose grid differs from the map's.
     """
     from .domain import load_domain, rasterize
+    from .pipeline import load_maps, load_summary
 
     out = Path(out_dir)
-    summary = _load_summary(out)
+    summary = load_summary(out)
     grid = Grid.from_dict(summary["grid"])
     if domain is None:
         dom = domain_from_summary(summary, where=str(out / "summary.json"))
@@ -969,7 +812,7 @@ def evaluate_output(out_dir: str | Path, *, domain: Domain | str | Path | None =
     if not _same_grid(occ.grid, grid):
         raise DomainError(f"{out / 'summary.json'}: grid {grid.to_dict()} does not match domain "
                           f"{dom.name!r} rasterised at {grid.resolution} m: {occ.grid.to_dict()}")
-    maps = _load_maps(out, grid.shape)
+    maps = load_maps(out, required=("obstacles", "agvd"), summary=summary)
     robot_log = _resolve_log(out, log)
     truth = ground_truth(occ.occupied, grid, name=dom.name)
     n_obs = summary.get("n_obstacles")

@@ -11,8 +11,9 @@ There are ``N_O + 4`` sites: obstacle ``i`` has label ``i`` and the four walls h
 one-cell frame just outside the grid: frame row ``iy = -1`` (corners included) is south, row
 ``iy = ny`` (corners included) north, column ``ix = nx`` east and column ``ix = -1`` west. A
 wall-attached cell (-1) takes the label of the nearest grid edge *among those its 4-connected
-component touches* (ties in the order south, east, north, west), so a bar standing on the south
-wall is all "south" and the corridor between it and the west wall keeps its Voronoi branch.
+component touches* (ties in the order south, east, north, west; :func:`wall_edge_labels`), so a
+bar standing on the south wall is all "south" and the corridor between it and the west wall keeps
+its Voronoi branch.
 
 Methods
 -------
@@ -52,7 +53,8 @@ from . import _gvd_kernels as _k
 from .errors import ParameterError, TopologyError
 from .grid import Grid
 
-__all__ = ["AGVD", "wave_propagation", "reference_gvd", "gvd_error", "betti_numbers", "WALL_NAMES"]
+__all__ = ["AGVD", "wave_propagation", "reference_gvd", "gvd_error", "betti_numbers", "wall_edge_labels",
+           "WALL_NAMES"]
 
 WALL_NAMES: tuple[str, ...] = ("wall south", "wall east", "wall north", "wall west")
 _METHODS = ("euclidean", "literal")
@@ -184,6 +186,60 @@ def _validate_boundary(boundary: object, obs: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------- sites
 
 
+def wall_edge_labels(obstacles: np.ndarray) -> np.ndarray:
+    """The grid edge that each wall-attached cell belongs to.
+
+    A wall-attached cell (label -1) takes the nearest grid edge *among those its 4-connected
+    component of -1 cells touches*, the distance being counted in cells from the cell to the edge
+    row or column; ties go to the first edge in the order south, east, north, west. This is the
+    rule behind the wall sites of :func:`wave_propagation` (labels ``N_O + k``) and of the ground
+    truth in :mod:`swarmtopo.evaluate` (site ids ``-k``).
+
+    Parameters
+    ----------
+    obstacles : (ny, nx) array_like of int
+        Segmentation labels; only the cells equal to -1 are looked at.
+
+    Returns
+    -------
+    (ny, nx) ndarray of int32
+        ``k`` on every -1 cell: 1 south (the ``iy = 0`` side), 2 east (``ix = nx - 1``), 3 north
+        (``iy = ny - 1``), 4 west (``ix = 0``); 0 on every other cell.
+
+    Raises
+    ------
+    ParameterError
+        When `obstacles` is not a 2-D array.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> obs = np.zeros((4, 5), np.int32); obs[0, 1:4] = -1; obs[1:3, 4] = -1
+    >>> wall_edge_labels(obs)[[0, 1, 2], [2, 4, 4]].tolist()
+    [1, 2, 2]
+    """
+    obs = np.asarray(obstacles)
+    if obs.ndim != 2:
+        raise ParameterError(f"obstacles: expected a 2-D (ny, nx) array, got {obs.ndim}-D")
+    ny, nx = obs.shape
+    out = np.zeros((ny, nx), dtype=np.int32)
+    wall = obs == -1
+    if not wall.any():
+        return out
+    comp, n = ndimage.label(wall, structure=_CROSS)
+    touches = np.zeros((4, n + 1), dtype=bool)  # S, E, N, W
+    touches[0, comp[0]] = True
+    touches[1, comp[:, -1]] = True
+    touches[2, comp[-1]] = True
+    touches[3, comp[:, 0]] = True
+    touches[:, 0] = False
+    iy, ix = np.nonzero(wall)
+    d = np.stack([iy, nx - 1 - ix, ny - 1 - iy, ix]).astype(np.int64)
+    d = np.where(touches[:, comp[iy, ix]], d, np.int64(1) << 40)
+    out[iy, ix] = np.argmin(d, axis=0).astype(np.int32) + 1
+    return out
+
+
 def _site_labels(obs: np.ndarray, n_o: int) -> np.ndarray:
     """(ny+2, nx+2) int32 site label of every occupied cell and frame cell, 0 on free cells."""
     ny, nx = obs.shape
@@ -195,21 +251,9 @@ def _site_labels(obs: np.ndarray, n_o: int) -> np.ndarray:
     site[-1, :] = north
     inner = site[1:-1, 1:-1]
     inner[obs > 0] = obs[obs > 0]
-    wall = obs == -1
-    if wall.any():
-        comp, n = ndimage.label(wall, structure=_CROSS)
-        touches = np.zeros((4, n + 1), dtype=bool)  # S, E, N, W
-        touches[0, comp[0]] = True
-        touches[1, comp[:, -1]] = True
-        touches[2, comp[-1]] = True
-        touches[3, comp[:, 0]] = True
-        touches[:, 0] = False
-        iy, ix = np.nonzero(wall)
-        c = comp[iy, ix]
-        big = np.int64(1) << 40
-        d = np.stack([iy, nx - 1 - ix, ny - 1 - iy, ix]).astype(np.int64)
-        d = np.where(touches[:, c], d, big)
-        inner[iy, ix] = np.argmin(d, axis=0).astype(np.int32) + south
+    edge = wall_edge_labels(obs)
+    wall = edge > 0
+    inner[wall] = edge[wall] + n_o  # edge k (1 south .. 4 west) is site N_O + k
     return site
 
 

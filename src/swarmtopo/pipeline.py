@@ -3,7 +3,7 @@
 :func:`build_map` runs the four stages on a robot log; :func:`build_from_occupancy` skips the
 probability map and persistent homology and builds the AGVD straight from an exact occupancy
 grid. :func:`write_outputs` writes the output contract (``summary.json``, ``maps.npz`` and
-``figures/``) atomically.
+``figures/``) atomically; :func:`load_summary` and :func:`load_maps` read it back and check it.
 """
 
 from __future__ import annotations
@@ -11,7 +11,9 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Callable
+import zipfile
+import zlib
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,7 +23,7 @@ import numpy as np
 from . import __version__
 from ._io import atomic_write, json_default
 from .domain import Domain, OccupancyGrid, domain_grid, rasterize
-from .errors import ParameterError
+from .errors import ParameterError, SwarmtopoError
 from .grid import Grid
 from .gvd import AGVD, wave_propagation
 from .logs import RobotLog
@@ -29,9 +31,13 @@ from .probability import ProbabilityMap, probability_map
 from .segmentation import Segmentation, segment_obstacles, segment_occupancy
 from .topology import Barcode, persistent_homology
 
-__all__ = ["BuildParams", "MapResult", "build_map", "build_from_occupancy", "write_outputs", "load_summary"]
+__all__ = ["BuildParams", "MapResult", "build_map", "build_from_occupancy", "write_outputs", "load_summary",
+           "load_maps", "MAP_ARRAYS"]
 
 Progress = Callable[[str, int, int], None]
+
+#: The arrays of ``maps.npz`` (see :func:`write_outputs`).
+MAP_ARRAYS: tuple[str, ...] = ("p_free", "obstacles", "agvd", "boundary", "distance", "sites")
 
 
 @dataclass(frozen=True)
@@ -279,6 +285,87 @@ def write_figures(result: MapResult, fig_dir: Path) -> list[Path]:
     return written
 
 
+_NOT_AN_OUTPUT = "expected the output folder of 'swarmtopo build' or 'run'"
+_NPZ_ERRORS = (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error)
+
+
 def load_summary(out_dir: str | Path) -> dict[str, Any]:
-    """Read ``OUT/summary.json``."""
-    return json.loads((Path(out_dir) / "summary.json").read_text())
+    """Read ``OUT/summary.json`` and check that it holds a valid grid.
+
+    Returns
+    -------
+    dict
+        The summary (see :meth:`MapResult.summary`); ``Grid.from_dict(summary["grid"])`` works.
+
+    Raises
+    ------
+    ParameterError
+        Naming the file, when it is missing, unreadable, not a JSON object or without a valid
+        ``grid`` field (``{resolution, origin, shape}``).
+    """
+    path = Path(out_dir) / "summary.json"
+    if not path.exists():
+        raise ParameterError(f"{path}: no such file ({_NOT_AN_OUTPUT})")
+    try:
+        summary = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ParameterError(f"{path}: cannot read summary: {err}") from err
+    if not isinstance(summary, dict) or "grid" not in summary:
+        raise ParameterError(f"{path}: missing field 'grid'")
+    try:
+        Grid.from_dict(summary["grid"])
+    except (KeyError, TypeError, ValueError, SwarmtopoError) as err:
+        raise ParameterError(f"{path}: field 'grid': expected {{resolution, origin, shape}}, "
+                             f"got {summary['grid']!r}") from err
+    return summary
+
+
+def load_maps(out_dir: str | Path, *, required: Sequence[str] = ("p_free", "obstacles", "agvd"),
+              summary: Mapping[str, Any] | None = None) -> dict[str, np.ndarray]:
+    """Read ``OUT/maps.npz`` and check it against the grid of ``OUT/summary.json``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The output folder of ``swarmtopo build`` or ``run``.
+    required : sequence of str, optional
+        Arrays that must be present (of :data:`MAP_ARRAYS`; default ``p_free``, ``obstacles``
+        and ``agvd``).
+    summary : mapping, optional
+        The folder's summary when already read (:func:`load_summary`); default: read it.
+
+    Returns
+    -------
+    dict of str to ndarray
+        Every array of the file; each has the shape ``(ny, nx)`` of the summary's grid.
+
+    Raises
+    ------
+    ParameterError
+        Naming the file, when it is missing or unreadable, lacks a `required` array or holds an
+        array of another shape than the grid's; and as :func:`load_summary`.
+    """
+    out = Path(out_dir)
+    if summary is None:
+        summary = load_summary(out)
+    shape = Grid.from_dict(summary["grid"]).shape
+    path = out / "maps.npz"
+    if not path.exists():
+        raise ParameterError(f"{path}: no such file ({_NOT_AN_OUTPUT})")
+    try:
+        data = np.load(path, allow_pickle=False)
+        if not hasattr(data, "files"):
+            raise ValueError("a single .npy array, not an .npz archive")
+        with data as z:
+            maps = {k: z[k] for k in z.files}
+    except _NPZ_ERRORS as err:
+        raise ParameterError(f"{path}: cannot read maps: {err}") from err
+    missing = [k for k in required if k not in maps]
+    if missing:
+        raise ParameterError(f"{path}: missing array(s) {', '.join(map(repr, missing))}; expected "
+                             f"{', '.join(required)} (of {', '.join(MAP_ARRAYS)})")
+    for key, arr in maps.items():
+        if arr.shape != shape:
+            raise ParameterError(f"{path}: array {key!r} has shape {arr.shape}, expected {shape} "
+                                 f"(the grid of summary.json)")
+    return maps

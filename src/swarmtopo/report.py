@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ._io import atomic_write
-from .errors import DomainError, ParameterError
+from .errors import DomainError
 from .grid import Grid
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -63,29 +63,6 @@ class ReportFigure:
 
 
 # --------------------------------------------------------------------------- inputs
-
-
-def _read_inputs(out: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    from .evaluate import _load_summary
-
-    summary = _load_summary(out)
-    path = out / "maps.npz"
-    if not path.exists():
-        raise ParameterError(f"{path}: no such file (expected the output folder of 'swarmtopo build' or 'run')")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            maps = {k: z[k] for k in z.files}
-    except (OSError, ValueError) as err:
-        raise ParameterError(f"{path}: cannot read maps: {err}") from err
-    shape = tuple(summary["grid"]["shape"])
-    for key in ("p_free", "obstacles", "agvd"):
-        if key not in maps:
-            raise ParameterError(f"{path}: missing array {key!r}; expected p_free, obstacles, agvd, boundary, "
-                                 f"distance, sites")
-    for key, arr in maps.items():
-        if arr.shape != shape:
-            raise ParameterError(f"{path}: array {key!r} has shape {arr.shape}, expected {shape} (summary.json grid)")
-    return summary, maps
 
 
 def _domain_for(summary: Mapping[str, Any], domain: Any, out: Path) -> Domain | None:
@@ -402,12 +379,15 @@ def render_report(out_dir: str | Path, *, domain: Domain | str | Path | None = N
     Raises
     ------
     ParameterError
-        For a missing or malformed ``summary.json`` or ``maps.npz``.
+        For a missing or malformed ``summary.json`` or ``maps.npz`` (see
+        :func:`swarmtopo.pipeline.load_maps`).
     """
     from .evaluate import load_evaluation
+    from .pipeline import load_maps, load_summary
 
     out = Path(out_dir)
-    summary, maps = _read_inputs(out)
+    summary = load_summary(out)
+    maps = load_maps(out, summary=summary)
     dom = _domain_for(summary, domain, out)
     robot_log = _log_for(out, log)
     ev = load_evaluation(out) if evaluation is None else evaluation

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from swarmtopo.errors import ParameterError, PlanningError
-from swarmtopo.evaluate import AgvdRoadmap, agvd_betti, evaluate_map, ground_truth
+from swarmtopo.evaluate import agvd_betti, evaluate_map, ground_truth
 from swarmtopo.grid import Grid
+from swarmtopo.gvd import wall_edge_labels
 from swarmtopo.logs import RobotLog
 
 H = 0.05
@@ -30,24 +31,17 @@ def _two_squares() -> tuple[np.ndarray, Grid]:
 # --------------------------------------------------------------------------- perfect map
 
 
-@pytest.mark.parametrize("planner", ["agvd", "auto"])
-def test_perfect_map_gives_iou_one_and_zero_gvd_error(planner):
+def test_perfect_map_gives_iou_one_and_zero_gvd_error():
     occ, grid = _two_squares()
     truth = ground_truth(occ, grid, name="two squares")
-    ev = evaluate_map(np.clip(truth.labels, 0, None), truth.gvd, truth, reference="edt", planner=planner)
+    ev = evaluate_map(np.clip(truth.labels, 0, None), truth.gvd, truth, reference="edt")  # planner="auto"
     assert ev.true_obstacles == 2 and ev.n_obstacles == 2 and ev.count_correct
     assert ev.iou == (1.0, 1.0) and ev.mean_iou == 1.0
     assert ev.agvd_error_mean_m == 0.0 and ev.agvd_error_p95_m == 0.0 and ev.agvd_error_max_m == 0.0
     assert ev.agvd_cells_in_obstacles == 0
     assert ev.agvd_betti == (1, 2) and ev.agvd_loops == (1, 1) and ev.agvd_topology_ok
     assert ev.free_as_obstacle_fraction == 0.0 and ev.obstacle_as_free_fraction == 0.0
-    try:
-        import swarmtopo.topomap  # noqa: F401
-    except ImportError:
-        expected = "agvd-roadmap"
-    else:
-        expected = "agvd-roadmap" if planner == "agvd" else "swarmtopo.topomap"
-    assert ev.planning_method == expected
+    assert ev.planning_method == "swarmtopo.topomap"
     assert ev.planning_pairs == 100 and ev.planning_success == 1.0 and ev.planning_safe == 1.0
     assert ev.nees is None
     assert ev.map_correct
@@ -75,6 +69,24 @@ def test_ground_truth_components_and_walls():
     assert not truth.gvd[occ].any()
     # a cell on the left edge is one cell (centre to centre) from the ring outside the grid
     assert truth.clearance[20, 0] == pytest.approx(H)
+
+
+def test_wall_sites_follow_the_gvd_edge_rule():
+    """Wall-attached cells get site -k for the grid edge k (1 bottom .. 4 left) of gvd.wall_edge_labels."""
+    occ = np.zeros((12, 10), dtype=bool)
+    occ[0:4, 0:4] = True  # bottom-left corner block: bottom and left touched, ties go to the bottom
+    occ[5:12, 9] = True  # along the right wall up to the top row: right and top touched
+    occ[11, 2:5] = True  # on the top wall only
+    occ[0:3, 6] = True  # a bar standing on the bottom wall: all bottom, even its top cell
+    truth = ground_truth(occ, _grid(12, 10))
+    edge = wall_edge_labels(truth.labels)
+    wall = truth.labels == -1
+    assert wall.sum() == occ.sum() and (edge[~wall] == 0).all()
+    assert np.array_equal(truth.sites[wall], -edge[wall])
+    assert truth.sites[0, 0] == -1 and truth.sites[3, 0] == -4 and truth.sites[0, 3] == -1
+    assert truth.sites[3, 3] == -1  # tie (3 cells to bottom and left): bottom first
+    assert truth.sites[5, 9] == -2 and truth.sites[11, 9] == -2 and truth.sites[10, 9] == -2
+    assert (truth.sites[11, 2:5] == -3).all() and (truth.sites[0:3, 6] == -1).all()
 
 
 # --------------------------------------------------------------------------- segmentation IoU
@@ -256,14 +268,25 @@ def test_planning_pairs_are_fixed_by_the_seed():
     assert 0 < a.planning_safe < 1  # some straight lines cross an obstacle, some do not
 
 
-def test_agvd_roadmap_paths_stay_on_the_map():
+def test_a_topomap_planner_object_is_named_and_its_paths_are_safe():
+    from swarmtopo.topomap import TopoMap
+
     occ, grid = _two_squares()
     truth = ground_truth(occ, grid)
-    road = AgvdRoadmap(truth.gvd, np.clip(truth.labels, 0, None), grid)
-    path = road.plan(np.array([0.1, 0.1]), np.array([1.9, 1.9]))
-    assert path.shape[1] == 2 and np.allclose(path[0], [0.1, 0.1]) and np.allclose(path[-1], [1.9, 1.9])
-    with pytest.raises(PlanningError):
-        road.plan(np.array([0.6, 0.6]), np.array([1.9, 1.9]))  # start inside obstacle 1
+    seg = np.clip(truth.labels, 0, None)
+    planner = TopoMap.from_arrays(truth.gvd, seg, grid)
+    ev = evaluate_map(seg, truth.gvd, truth, planner=planner, n_pairs=20)
+    assert ev.planning_method == "swarmtopo.topomap"
+    assert ev.planning_success == 1.0 and ev.planning_safe == 1.0
+    assert evaluate_map(seg, truth.gvd, truth, planner=_Straight(), n_pairs=1).planning_method == "_Straight"
+
+
+@pytest.mark.parametrize("name", ["agvd", "topomap", ""])
+def test_planner_strings_other_than_auto_are_rejected(name):
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid)
+    with pytest.raises(ParameterError, match=r"planner: expected a planner object, 'auto' or None"):
+        evaluate_map(np.clip(truth.labels, 0, None), truth.gvd, truth, planner=name)
 
 
 # --------------------------------------------------------------------------- failure indicators

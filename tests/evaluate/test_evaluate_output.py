@@ -18,6 +18,7 @@ from swarmtopo.evaluate import (
     load_evaluation,
 )
 from swarmtopo.logs import RobotLog, write_log
+from swarmtopo.pipeline import MAP_ARRAYS, load_maps, load_summary
 
 H = 0.1
 
@@ -79,6 +80,73 @@ def test_missing_or_malformed_files_name_the_file(tmp_path):
     (out / "summary.json").write_text("{not json")
     with pytest.raises(ParameterError, match=r"summary\.json: cannot read summary"):
         evaluate_output(out)
+
+
+def _rewrite_maps(out, **changes):
+    with np.load(out / "maps.npz") as z:
+        maps = {k: z[k] for k in z.files}
+    maps.update(changes)
+    np.savez_compressed(out / "maps.npz", **{k: v for k, v in maps.items() if v is not None})
+
+
+def test_load_maps_and_summary_read_a_folder(tmp_path):
+    out, truth = _write_out(tmp_path / "out")
+    summary = load_summary(out)
+    assert summary["grid"] == truth.grid.to_dict()
+    maps = load_maps(out)
+    assert set(maps) == set(MAP_ARRAYS)
+    assert all(a.shape == truth.grid.shape for a in maps.values())
+    assert np.array_equal(maps["agvd"], truth.gvd) and maps["agvd"].dtype == bool
+    again = load_maps(out, summary=summary, required=())
+    assert all(np.array_equal(again[k], maps[k]) for k in maps)
+
+
+@pytest.mark.parametrize(("content", "message"), [
+    ("{not json", r"summary\.json: cannot read summary"),
+    ("[1, 2]", r"summary\.json: missing field 'grid'"),
+    ('{"version": "x"}', r"summary\.json: missing field 'grid'"),
+    ('{"grid": {"resolution": 0.1}}', r"summary\.json: field 'grid': expected \{resolution, origin, shape\}"),
+    ('{"grid": {"resolution": 0.1, "origin": [0, 0], "shape": [0, 3]}}', r"summary\.json: field 'grid'"),
+])
+def test_malformed_summary_names_the_file(tmp_path, content, message):
+    out, _ = _write_out(tmp_path / "out")
+    (out / "summary.json").write_text(content)
+    for load in (load_summary, load_maps, evaluate_output):
+        with pytest.raises(ParameterError, match=message):
+            load(out)
+
+
+def test_malformed_maps_name_the_file_and_what_was_expected(tmp_path):
+    out, truth = _write_out(tmp_path / "out")
+    ny, nx = truth.grid.shape
+    _rewrite_maps(out, p_free=None)
+    with pytest.raises(ParameterError, match=r"maps\.npz: missing array\(s\) 'p_free'; expected p_free, obstacles, "
+                                             r"agvd"):
+        load_maps(out)
+    # the metrics need only obstacles and agvd (planner="auto" loads swarmtopo.topomap, which wants p_free)
+    assert evaluate_output(out, planner=None).count_correct
+    _rewrite_maps(out, agvd=None)
+    with pytest.raises(ParameterError, match=r"maps\.npz: missing array\(s\) 'agvd'"):
+        evaluate_output(out)
+    out, _ = _write_out(tmp_path / "out2")
+    _rewrite_maps(out, sites=np.zeros((ny + 1, nx), np.int32))
+    shape_msg = rf"maps\.npz: array 'sites' has shape \({ny + 1}, {nx}\), expected \({ny}, {nx}\) \(the grid of"
+    with pytest.raises(ParameterError, match=shape_msg):
+        load_maps(out)
+    with pytest.raises(ParameterError, match=shape_msg):
+        evaluate_output(out)
+
+
+@pytest.mark.parametrize("content", [b"", b"not an npz archive " * 8, b"PK\x03\x04 truncated", b"npy"])
+def test_unreadable_maps_are_a_parameter_error(tmp_path, content):
+    out, _ = _write_out(tmp_path / "out")
+    if content == b"npy":
+        np.save(out / "plain.npy", np.zeros(3))
+        (out / "plain.npy").replace(out / "maps.npz")
+    else:
+        (out / "maps.npz").write_bytes(content)
+    with pytest.raises(ParameterError, match=r"maps\.npz: cannot read maps"):
+        load_maps(out)
 
 
 def test_log_npz_gives_the_nees(tmp_path):

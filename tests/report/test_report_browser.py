@@ -100,6 +100,23 @@ def test_report_bad_folder_names_the_file(tmp_path):
     assert main(["report", str(tmp_path)]) == 2
 
 
+def test_report_bad_maps_name_the_file(tmp_path):
+    out = _make_out(tmp_path / "out", with_log=False)
+    with np.load(out / "maps.npz") as z:
+        maps = {k: z[k] for k in z.files}
+    np.savez_compressed(out / "maps.npz", **{k: v for k, v in maps.items() if k != "p_free"})
+    with pytest.raises(ParameterError, match=r"maps\.npz: missing array\(s\) 'p_free'"):
+        render_report(out)
+    maps["distance"] = maps["distance"][:-1]
+    np.savez_compressed(out / "maps.npz", **maps)
+    with pytest.raises(ParameterError, match=r"maps\.npz: array 'distance' has shape .*\(the grid of summary\.json\)"):
+        render_report(out)
+    (out / "maps.npz").unlink()
+    with pytest.raises(ParameterError, match=r"maps\.npz: no such file"):
+        render_report(out)
+    assert main(["report", str(out)]) == 2
+
+
 # --------------------------------------------------------------------------- in the browser
 
 

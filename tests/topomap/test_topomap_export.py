@@ -104,7 +104,7 @@ def test_write_outputs_writes_the_graph_and_load_reads_it(result, tmp_path):
 
 
 def test_load_errors(tmp_path):
-    with pytest.raises(FileNotFoundError):
+    with pytest.raises(ParameterError, match="summary.json: no such file"):
         TopoMap.load(tmp_path)
     (tmp_path / "x.txt").write_text("{}")
     with pytest.raises(ParameterError):

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import errno
-import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -138,29 +136,17 @@ class TopoMap:
 
         Raises
         ------
-        FileNotFoundError
-            `out_dir` lacks ``summary.json`` or ``maps.npz``.
         ParameterError
-            The files disagree with each other.
+            `out_dir` lacks ``summary.json`` or ``maps.npz``, they are unreadable, or the files
+            disagree with each other (see :func:`swarmtopo.pipeline.load_maps`).
         """
+        from ..pipeline import load_maps, load_summary
+
         out = Path(out_dir)
-        for name in ("summary.json", "maps.npz"):
-            if not (out / name).is_file():
-                raise FileNotFoundError(errno.ENOENT, f"no {name} here (expected the output folder of "
-                                        "'swarmtopo build')", str(out))
-        try:
-            summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
-            grid = Grid.from_dict(summary["grid"])
-        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as err:
-            raise ParameterError(f"{out / 'summary.json'}: no valid 'grid' entry ({err})") from err
-        with np.load(out / "maps.npz") as z:
-            missing = [k for k in ("p_free", "obstacles", "agvd") if k not in z.files]
-            if missing:
-                raise ParameterError(f"{out / 'maps.npz'}: missing array(s) {', '.join(missing)}")
-            p_free, obstacles, agvd = z["p_free"], z["obstacles"], z["agvd"]
-        if obstacles.shape != tuple(grid.shape):
-            raise ParameterError(f"{out / 'maps.npz'}: arrays of shape {obstacles.shape}, but summary.json "
-                                 f"says the grid is {tuple(grid.shape)}")
+        summary = load_summary(out)
+        grid = Grid.from_dict(summary["grid"])
+        maps = load_maps(out, summary=summary)
+        p_free, obstacles, agvd = maps["p_free"], maps["obstacles"], maps["agvd"]
         graph_file = out / FILE_NAMES[1]
         if graph_file.is_file():
             g = read_graph(graph_file)
