@@ -127,6 +127,8 @@ def main(argv: list[str] | None = None) -> int:
             return f"]({dst.relative_to(args.readme.resolve().parent).as_posix()})"
 
         body_readme = re.sub(r"\]\(([^)]+\.png)\)", copy_figure, body)
+        # the block sits under the README's "### The experiments" heading
+        body_readme = re.sub(r"^(#{2,}) ", lambda m: "#" * (len(m.group(1)) + 2) + " ", body_readme, flags=re.M)
         new = text[: text.index(START) + len(START)] + "\n" + body_readme + text[text.index(END):]
         args.readme.write_text(new, encoding="utf-8")
         print(f"updated {args.readme}")
