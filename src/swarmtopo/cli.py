@@ -139,6 +139,15 @@ def _build_params(args: argparse.Namespace):
                        gvd_method=args.gvd_method, ph_backend=args.ph_backend)
 
 
+_LOG_HELP = "robot log: .csv, .npz, ROS 1 .bag, or ROS 2 bag folder / .db3 / .mcap"
+
+
+def _add_topics_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--topics", nargs="+", action="extend", metavar="TOPIC", default=None,
+                   help="ROS bags only: read just these robot topics (default: every "
+                        "PoseWithCovarianceStamped or Odometry topic); give LOG first")
+
+
 # --------------------------------------------------------------------------- commands
 
 
@@ -179,7 +188,7 @@ def cmd_plot_log(args: argparse.Namespace) -> int:
     from .domain import load_domain
     from .logs import read_log
 
-    log = read_log(args.log)
+    log = read_log(args.log, topics=args.topics)
     domain = load_domain(args.domain) if args.domain else None
     ax = plot.plot_log(log, domain, n_robots=args.robots)
     plot.save_figure(ax.figure, args.output)
@@ -200,14 +209,14 @@ def cmd_build(args: argparse.Namespace) -> int:
 
     params = _build_params(args)
     if args.occupancy:
-        if args.log:
-            raise SwarmtopoError("build: give either LOG or --occupancy MAP.yaml, not both")
+        if args.log or args.topics:
+            raise SwarmtopoError("build: give either LOG [--topics T ...] or --occupancy MAP.yaml, not both")
         domain = load_domain(args.occupancy)
         result = build_from_occupancy(occupancy_for(domain, args.resolution), params, domain=domain)
     else:
         if not args.log or not args.domain:
             raise SwarmtopoError("build: expected LOG --domain D (or --occupancy MAP.yaml)")
-        log = read_log(args.log)
+        log = read_log(args.log, topics=args.topics)
         domain = load_domain(args.domain)
         update, close = _stage_callback()
         try:
@@ -267,14 +276,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("plot-log", help="draw trajectories and covariance ellipses of a log")
-    p.add_argument("log", help="robot log (.csv or .npz)")
+    p.add_argument("log", help=_LOG_HELP)
+    _add_topics_option(p)
     p.add_argument("--domain", help="domain YAML, map_server YAML or preset name")
     p.add_argument("--robots", type=int, default=4, help="number of robots drawn (default 4)")
     p.add_argument("-o", "--output", required=True, help="figure file (.png, .pdf, .svg)")
     p.set_defaults(func=cmd_plot_log)
 
     p = sub.add_parser("build", help="build the topological map from a log (or from an occupancy grid)")
-    p.add_argument("log", nargs="?", help="robot log (.csv or .npz)")
+    p.add_argument("log", nargs="?", help=_LOG_HELP)
+    _add_topics_option(p)
     p.add_argument("--domain", help="domain YAML, map_server YAML or preset name (with LOG)")
     p.add_argument("--occupancy", metavar="MAP.yaml", help="build the AGVD straight from this occupancy grid")
     p.add_argument("-o", "--output", required=True, help="output folder")

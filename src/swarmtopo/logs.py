@@ -8,6 +8,11 @@ Two formats carry the same columns:
 - **NPZ** with one array per column plus ``metadata``, a JSON string (domain, parameters, seed,
   version).
 
+:func:`read_log` also reads **ROS bags** (read only; see :mod:`swarmtopo._rosbag`): a ROS 1
+``.bag`` file, a ROS 2 bag folder (with ``metadata.yaml``), or a ROS 2 ``.db3``/``.mcap``
+storage file, whose topics of type ``geometry_msgs/msg/PoseWithCovarianceStamped`` or
+``nav_msgs/msg/Odometry`` are the robots.
+
 The reader validates everything and raises :class:`~swarmtopo.errors.LogFormatError` naming
 the file, the line (CSV) or robot and record (NPZ), and the rule broken. Writers are atomic.
 """
@@ -20,12 +25,13 @@ import math
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
 
 from ._io import atomic_write, json_default
-from .errors import LogFormatError
+from .errors import LogFormatError, ParameterError
 
 __all__ = ["RobotLog", "read_log", "write_log", "REQUIRED_COLUMNS", "TRUE_COLUMNS"]
 
@@ -209,24 +215,44 @@ def _from_columns(cols: dict[str, np.ndarray], metadata: dict, source: str, loca
 # --------------------------------------------------------------------------- reading
 
 
-def read_log(path: str | Path) -> RobotLog:
-    """Read and validate a CSV or NPZ robot log (chosen by the file suffix).
+def read_log(path: str | Path, *, topics: Iterable[str] | str | None = None) -> RobotLog:
+    """Read and validate a robot log: CSV, NPZ or a ROS bag (chosen by the path).
+
+    - ``*.csv`` (or ``*.txt``) and ``*.npz``: the swarmtopo formats above.
+    - ``*.bag``: a ROS 1 bag; a folder holding ``metadata.yaml``: a ROS 2 bag (sqlite3 or mcap);
+      ``*.db3`` / ``*.mcap``: a ROS 2 storage file, standing for its whole bag folder when
+      ``metadata.yaml`` is beside it, read on its own otherwise. Each topic of type
+      PoseWithCovarianceStamped or Odometry is one robot, numbered in sorted topic order; see
+      :func:`swarmtopo._rosbag.read_bag`.
+
+    `topics` (ROS bags only) restricts the robots to these topics; ``None`` takes every topic of
+    a supported type.
 
     Raises
     ------
     LogFormatError
         For a missing or unreadable file, missing columns, NaN or inf, negative variances, a
         covariance that is not positive semi-definite, time going backwards within a robot, or
-        an empty log. The message names the file, the line or robot, and the rule broken.
+        an empty log; for a bag also a corrupt bag, no supported topic, or a requested topic that
+        is missing or of the wrong type. The message names the file, the line, robot or topic and
+        message, and the rule broken.
+    ParameterError
+        When `topics` is given for a CSV or NPZ log.
     """
     path = Path(path)
     if not path.exists():
         raise LogFormatError(f"{path}: no such log file")
-    if path.suffix.lower() == ".npz":
-        return _read_npz(path)
-    if path.suffix.lower() in (".csv", ".txt"):
-        return _read_csv(path)
-    raise LogFormatError(f"{path}: unknown log format {path.suffix!r}; expected .csv or .npz")
+    suffix = path.suffix.lower()
+    if suffix in (".npz", ".csv", ".txt"):
+        if topics is not None:
+            raise ParameterError(f"{path}: topics apply only to ROS bags, not to a {suffix} log")
+        return _read_npz(path) if suffix == ".npz" else _read_csv(path)
+    from . import _rosbag
+
+    if _rosbag.is_bag_path(path):
+        return _rosbag.read_bag(path, topics=topics)
+    raise LogFormatError(f"{path}: unknown log format {path.suffix!r}; expected .csv, .npz, a ROS 1 .bag, "
+                         f"a ROS 2 bag folder (with metadata.yaml) or a ROS 2 .db3/.mcap file")
 
 
 def _read_csv(path: Path) -> RobotLog:
