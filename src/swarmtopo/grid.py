@@ -33,6 +33,10 @@ def n_cells(length: float, resolution: float) -> int:
     if not (length > 0 and math.isfinite(length)):
         raise ParameterError(f"length must be a positive finite number of metres, got {length!r}")
     ratio = length / resolution
+    if not math.isfinite(ratio):
+        raise ParameterError(
+            f"length {length!r} m at resolution {resolution!r} m overflows the cell count; expected a coarser resolution"
+        )
     nearest = round(ratio)
     if abs(ratio - nearest) <= _TOL * max(1.0, abs(ratio)):
         return max(1, int(nearest))

@@ -23,6 +23,7 @@ import io
 import json
 import math
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from collections.abc import Iterable
@@ -257,7 +258,7 @@ def read_log(path: str | Path, *, topics: Iterable[str] | str | None = None) -> 
 
 def _read_csv(path: Path) -> RobotLog:
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # a leading BOM (Excel) is not part of the header
     except (OSError, UnicodeDecodeError) as err:
         raise LogFormatError(f"{path}: cannot read log: {err}") from err
     metadata: dict = {}
@@ -327,10 +328,15 @@ def _read_npz(path: Path) -> RobotLog:
             data = np.load(fh, allow_pickle=False)
             if not isinstance(data, np.lib.npyio.NpzFile):
                 raise ValueError(f"expected an NPZ archive of columns, got a single {type(data).__name__}")
+            # np.load does not always reach the end of a deflate stream, so the CRC-32 of a damaged
+            # member may go unchecked: verify every member first (testzip names the first bad one).
+            bad = data.zip.testzip()
+            if bad is not None:
+                raise ValueError(f"member {bad!r} is corrupt (CRC-32 or header mismatch)")
             files = set(data.files)
             cols = {name: data[name] for name in (*REQUIRED_COLUMNS, *TRUE_COLUMNS) if name in files}
             meta_raw = str(data["metadata"]) if "metadata" in files else "{}"
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError) as err:
         raise LogFormatError(f"{path}: not a readable NPZ log: {err}") from err
     try:
         metadata = json.loads(meta_raw)

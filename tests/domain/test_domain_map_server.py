@@ -285,3 +285,14 @@ def test_transparent_pixels_are_unknown(tmp_path):
         path.write_text(yaml.safe_dump({"image": image, "resolution": 0.1, "origin": [0, 0, 0], "negate": 0,
                                         "occupied_thresh": 0.65, "free_thresh": 0.196}), encoding="utf-8")
         np.testing.assert_array_equal(load_domain(path).raster.free, [[True, False, True]], err_msg=image)
+
+
+def test_resolution_in_exponent_notation(tmp_path):
+    """map_server YAML read by yaml-cpp (YAML 1.2) may write ``resolution: 5e-2``."""
+    path = write_map(tmp_path, np.full((2, 3), FREE))
+    text = path.read_text(encoding="utf-8")
+    lines = [("resolution: 5e-2" if line.startswith("resolution:") else line) for line in text.splitlines()]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    dom = load_domain(path)
+    assert dom.native_resolution == 0.05
+    assert rasterize(dom).occupied.shape == (2, 3)

@@ -438,3 +438,14 @@ def test_random_circles_match_analytic_test(cx, cy, r, h):
     xc, yc = np.meshgrid(centres(n, h), centres(n, h))
     inside, near = circle_reference(xc, yc, (cx, cy), r)
     assert not ((occ != inside) & ~near).any()
+
+
+@pytest.mark.parametrize(("length", "h"), [(2.0, 1e-320), (1e308, 1e-3)])
+def test_cell_count_overflow_is_a_parameter_error(length, h):
+    """A ratio that overflows to inf is a clear error, not an OverflowError from round()."""
+    from swarmtopo.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="resolution"):
+        n_cells(length, h)
+    with pytest.raises(ParameterError, match="overflows"):
+        rasterize(shapes(2.0, 2.0, []), 1e-320)

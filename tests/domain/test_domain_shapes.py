@@ -162,3 +162,22 @@ def test_presets_match_the_shared_example_domains(shared_domains_dir):
         theirs = load_domain(shared_domains_dir / f"{example}.yaml")
         assert (ours.width, ours.height) == (theirs.width, theirs.height)
         assert ours.obstacles == theirs.obstacles
+
+
+def test_exponent_notation_is_a_number(tmp_path):
+    """YAML 1.2 floats (``2e0``, ``1.5e-1``, ``.5e1``): numbers, as for yaml-cpp (ROS), not strings."""
+    path = tmp_path / "exp.yaml"
+    path.write_text(
+        "name: exp\nwidth: 2e0\nheight: 1.5E+0\nobstacles:\n"
+        "  - circle: {center: [5e-1, .5e0], radius: 1.5e-1}\n"
+        "  - rectangle: [1e0, 2.e-1, 1.2e0, 4e-1]\n",
+        encoding="utf-8",
+    )
+    dom = load_domain(path)
+    assert (dom.width, dom.height) == (2.0, 1.5)
+    assert dom.obstacles[0].to_dict() == {"circle": {"center": [0.5, 0.5], "radius": 0.15}}
+    assert dom.obstacles[1].to_dict() == {"rectangle": [1.0, 0.2, 1.2, 0.4]}
+    # integers stay integers, and a word that merely contains an 'e' stays a string
+    path.write_text("name: 1e\nwidth: 2\nheight: 1\nobstacles: []\n", encoding="utf-8")
+    dom = load_domain(path)
+    assert dom.name == "1e" and dom.width == 2.0

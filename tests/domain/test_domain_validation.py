@@ -184,3 +184,30 @@ def test_sixteen_bit_image_is_rejected(tmp_path):
 @pytest.mark.parametrize("value", [0, 100, 205], ids=["occupied", "unknown", "unknown-205"])
 def test_map_with_no_free_cell(tmp_path, value):
     expect_error(write_map(tmp_path, np.full((6, 7), value, dtype=np.uint8)), "no free cell", "free_thresh")
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "key"),
+    [
+        ("name: d\nwidth: 2.0\nheight: 1.0\nobstacles:\n  - rectangle: [0.1, 0.1, 0.2, 0.2]\n"
+         "obstacles:\n  - circle: {center: [1.0, 0.5], radius: 0.1}\n", 6, "obstacles"),
+        ("name: d\nwidth: 2.0\nheight: 1.0\nobstacles:\n  - circle: {center: [1.0, 0.5], radius: 0.1, radius: 0.2}\n",
+         5, "radius"),
+    ],
+    ids=["second-obstacles-list", "radius-twice"],
+)
+def test_duplicate_keys_are_rejected(tmp_path, text, line, key):
+    """PyYAML keeps the last of two equal keys; a second obstacles list must not drop the first."""
+    path = tmp_path / "dup.yaml"
+    path.write_text(text, encoding="utf-8")
+    expect_error(path, f"line {line}", "duplicate key", repr(key))
+
+
+def test_yaml_merge_keys_are_not_duplicates(tmp_path):
+    path = tmp_path / "merge.yaml"
+    path.write_text("name: d\nwidth: 2.0\nheight: 1.0\nobstacles:\n"
+                    "  - circle: &c {center: [1.0, 0.5], radius: 0.1}\n"
+                    "  - circle: {<<: *c, center: [0.5, 0.5]}\n", encoding="utf-8")
+    dom = load_domain(path)
+    assert [o.to_dict() for o in dom.obstacles] == [
+        {"circle": {"center": [1.0, 0.5], "radius": 0.1}}, {"circle": {"center": [0.5, 0.5], "radius": 0.1}}]

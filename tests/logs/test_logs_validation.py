@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
 import pytest
 
@@ -139,6 +141,16 @@ def test_csv_not_utf8(tmp_path):
     expect_error(path)
 
 
+
+def test_csv_with_a_bom_is_read(tmp_path):
+    """Spreadsheets write UTF-8 with a BOM; it is not part of the first column's name."""
+    path = tmp_path / "bom.csv"
+    path.write_bytes(b"\xef\xbb\xbf" + (HEADER + "\n" + "\n".join(GOOD_ROWS) + "\n").encode())
+    log = read_log(path)
+    np.testing.assert_array_equal(log.robot, [0, 0, 1])
+    np.testing.assert_array_equal(log.mean, [[0.1, 0.2], [0.2, 0.2], [1.0, 1.0]])
+
+
 # --------------------------------------------------------------------------- NPZ
 
 
@@ -237,6 +249,65 @@ def test_npz_truncated_file(tmp_path):
     path = tmp_path / "trunc.npz"
     path.write_bytes(data[: len(data) // 2])
     expect_error(path, "NPZ")
+
+
+def _member_payload(data: bytes, member: str) -> tuple[int, int]:
+    """(start, length) of `member`'s compressed bytes, from its local file header (zip spec 4.3.7)."""
+    import struct
+    import zipfile
+
+    with zipfile.ZipFile(io.BytesIO(data)) as zf:
+        info = zf.getinfo(member)
+    off = info.header_offset
+    assert data[off:off + 4] == b"PK\x03\x04"
+    name_len, extra_len = struct.unpack("<HH", data[off + 26:off + 30])
+    return off + 30 + name_len + extra_len, info.compress_size
+
+
+def test_npz_damaged_deflate_stream_is_a_log_format_error(tmp_path):
+    """A bit-flipped compressed member (zlib.error inside numpy) is a clear LogFormatError."""
+    rng = np.random.default_rng(0)
+    k = 400
+    cols = {"robot": np.repeat(np.arange(4), k // 4), "t": np.tile(np.arange(k // 4, dtype=float), 4),
+            "x": rng.random(k), "y": rng.random(k), "var_x": np.full(k, 0.01), "cov_xy": np.zeros(k),
+            "var_y": np.full(k, 0.02)}
+    good = tmp_path / "good.npz"
+    np.savez_compressed(good, metadata=np.array('{"seed": 1}'), **cols)
+    data = good.read_bytes()
+    start, size = _member_payload(data, "t.npy")  # a compressible member: a real deflate stream
+    bad = bytearray(data)
+    for i in range(start + size // 3, start + size // 3 + 16):
+        bad[i] ^= 0xFF
+    path = tmp_path / "damaged.npz"
+    path.write_bytes(bytes(bad))
+    expect_error(path, "NPZ")
+
+
+def test_npz_corruption_never_passes_silently(tmp_path):
+    """Random byte damage anywhere: either a LogFormatError or exactly the original log."""
+    rng = np.random.default_rng(1)
+    k = 60
+    cols = {"robot": np.repeat(np.arange(3), 20), "t": np.tile(np.arange(20.0), 3), "x": rng.random(k),
+            "y": rng.random(k), "var_x": np.full(k, 0.01), "cov_xy": np.zeros(k), "var_y": np.full(k, 0.01),
+            "true_x": rng.random(k), "true_y": rng.random(k)}
+    good = tmp_path / "good.npz"
+    np.savez_compressed(good, metadata=np.array('{"a": 1}'), **cols)
+    ref = read_log(good)
+    data = good.read_bytes()
+    path = tmp_path / "damaged.npz"
+    for _ in range(600):
+        bad = bytearray(data)
+        for _ in range(int(rng.integers(1, 4))):
+            bad[int(rng.integers(0, len(bad)))] = int(rng.integers(0, 256))
+        path.write_bytes(bytes(bad))
+        try:
+            log = read_log(path)
+        except LogFormatError as err:
+            assert str(path) in str(err)
+            continue
+        for name in ("robot", "t", "mean", "cov", "true_pos"):
+            np.testing.assert_array_equal(getattr(log, name), getattr(ref, name), err_msg=name)
+        assert log.metadata == ref.metadata
 
 
 def test_single_npy_array_named_npz(tmp_path):

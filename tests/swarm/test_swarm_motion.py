@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +13,11 @@ from swarmtopo.domain import Domain, load_domain
 from swarmtopo.swarm import SimulationParams, simulate
 from swarmtopo.swarm._motion import SwarmKinematics, robot_conflicts, wrap_angle
 
-MAP_SERVER = "/work/shared/maps/movingai-arena.yaml"
+# shared/ lives beside the repository (see tests/conftest.py); skip the map when it is absent.
+_MAP_PATH = Path(__file__).resolve().parents[2].parent / "shared" / "maps" / "movingai-arena.yaml"
+MAP_SERVER = str(_MAP_PATH)
+MAP_SERVER_PARAM = pytest.param(MAP_SERVER, id="movingai-arena",
+                                marks=pytest.mark.skipif(not _MAP_PATH.exists(), reason=f"{_MAP_PATH} is missing"))
 
 
 def _per_step(log, n_robots):
@@ -25,7 +30,7 @@ def _empty(size: float) -> Domain:
     return Domain("empty", size, size, (0.0, 0.0), (), None, "test:empty")
 
 
-@pytest.mark.parametrize("spec", ["arena", "square-3", "square-4", MAP_SERVER])
+@pytest.mark.parametrize("spec", ["arena", "square-3", "square-4", MAP_SERVER_PARAM])
 def test_every_step_is_free_and_robots_keep_apart(spec):
     domain = load_domain(spec)
     p = SimulationParams(n_robots=40, duration=12.0, record_interval=0.1)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,7 +15,11 @@ from swarmtopo.errors import ParameterError
 from swarmtopo.logs import read_log, write_log
 from swarmtopo.swarm import SimulationParams, simulate
 
-MAP_SERVER = "/work/shared/maps/movingai-arena.yaml"
+# shared/ lives beside the repository (see tests/conftest.py); skip the map when it is absent.
+_MAP_PATH = Path(__file__).resolve().parents[2].parent / "shared" / "maps" / "movingai-arena.yaml"
+MAP_SERVER = str(_MAP_PATH)
+MAP_SERVER_PARAM = pytest.param(MAP_SERVER, id="movingai-arena",
+                                marks=pytest.mark.skipif(not _MAP_PATH.exists(), reason=f"{_MAP_PATH} is missing"))
 SHORT = SimulationParams(n_robots=12, duration=6.0)
 
 
@@ -47,24 +52,24 @@ def test_record_times_follow_record_interval():
     assert len(log) == 15
 
 
-def test_start_is_exact_and_near_the_boundary():
+@pytest.mark.parametrize("spec", ["arena", "square-3", MAP_SERVER_PARAM])
+def test_start_is_exact_and_near_the_boundary(spec):
     p = SimulationParams(n_robots=50, duration=2.0)
-    for spec in ("arena", "square-3", MAP_SERVER):
-        domain = load_domain(spec)
-        log = simulate(domain, p, rng=1)
-        first = log.t == 0
-        start = log.true_pos[first]
-        np.testing.assert_array_equal(log.mean[first], start)
-        np.testing.assert_array_equal(log.cov[first], 0.0)
-        assert domain.is_free(start[:, 0], start[:, 1]).all()
-        xmin, ymin, xmax, ymax = domain.bounds
-        to_edge = np.min([start[:, 0] - xmin, xmax - start[:, 0], start[:, 1] - ymin, ymax - start[:, 1]], axis=0)
-        assert (to_edge <= p.start_band + 1e-12).all(), spec
-        d, _ = cKDTree(start).query(start, k=2)
-        assert d[:, 1].min() > p.sensing_radius
-        # spread all around the boundary, not piled in one corner
-        assert np.ptp(start[:, 0]) > 0.8 * domain.width and np.ptp(start[:, 1]) > 0.8 * domain.height
-        assert (log.cov[~first][:, 0, 0] > 0).any()
+    domain = load_domain(spec)
+    log = simulate(domain, p, rng=1)
+    first = log.t == 0
+    start = log.true_pos[first]
+    np.testing.assert_array_equal(log.mean[first], start)
+    np.testing.assert_array_equal(log.cov[first], 0.0)
+    assert domain.is_free(start[:, 0], start[:, 1]).all()
+    xmin, ymin, xmax, ymax = domain.bounds
+    to_edge = np.min([start[:, 0] - xmin, xmax - start[:, 0], start[:, 1] - ymin, ymax - start[:, 1]], axis=0)
+    assert (to_edge <= p.start_band + 1e-12).all(), spec
+    d, _ = cKDTree(start).query(start, k=2)
+    assert d[:, 1].min() > p.sensing_radius
+    # spread all around the boundary, not piled in one corner
+    assert np.ptp(start[:, 0]) > 0.8 * domain.width and np.ptp(start[:, 1]) > 0.8 * domain.height
+    assert (log.cov[~first][:, 0, 0] > 0).any()
 
 
 def test_crowded_band_is_widened():

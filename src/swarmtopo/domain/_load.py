@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from importlib import resources
 from numbers import Real
 from pathlib import Path
@@ -22,6 +23,43 @@ _SHAPES_REQUIRED = ("width", "height", "obstacles")
 _MAP_SERVER_KEYS = {"image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode"}
 _MAP_SERVER_REQUIRED = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
 _MODES = ("trinary", "scale", "raw")
+
+
+class _YamlLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that also reads YAML 1.2 floats such as ``5e-2``, ``1.5e2`` or ``1.e-3``.
+
+    PyYAML implements YAML 1.1, whose floats need a dot and a signed exponent, so ``5e-2`` and
+    ``1.5e2`` are strings there; ROS map_server (yaml-cpp, YAML 1.2) reads them as numbers, and so
+    do we. Integers stay integers (the int resolver comes first).
+
+    A key given twice in one mapping is an error (PyYAML would silently keep the last one, so a
+    second ``obstacles:`` list would drop the first).
+    """
+
+    def construct_mapping(self, node: yaml.Node, deep: bool = False) -> dict:
+        if isinstance(node, yaml.MappingNode):
+            seen: set = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    duplicate = key in seen
+                except TypeError:  # unhashable: the base class reports it
+                    continue
+                if duplicate:
+                    raise yaml.constructor.ConstructorError(
+                        "while constructing a mapping", node.start_mark, f"found duplicate key {key!r}",
+                        key_node.start_mark)
+                seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+_YamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:(?:[0-9]+\.[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?|[0-9]+[eE][-+]?[0-9]+)$"),
+    list("-+0123456789."),
+)
 
 
 def list_presets() -> dict[str, str]:
@@ -82,7 +120,7 @@ def _load_file(path: Path) -> Domain:
     except (OSError, UnicodeDecodeError) as err:
         raise DomainError(f"{path}: cannot read domain file: {err}") from err
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_YamlLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" line {mark.line + 1}" if mark is not None else ""
