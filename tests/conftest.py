@@ -9,7 +9,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
+import shapely
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SHARED_DIR = REPO_ROOT.parent / "shared"
@@ -45,3 +47,27 @@ from hypothesis import settings as _hyp_settings  # noqa: E402
 
 _hyp_settings.register_profile("swarmtopo", derandomize=True, deadline=None, print_blob=True)
 _hyp_settings.load_profile("swarmtopo")
+
+
+@pytest.fixture
+def segment_reference():
+    """Independent free-segment test: shapely against every closed obstacle (or non-free pixel)."""
+    return _segment_reference
+
+
+def _segment_reference(domain, a, b):
+    lines = shapely.linestrings(np.stack([a, b], axis=1))
+    inside = domain.in_box(a[:, 0], a[:, 1]) & domain.in_box(b[:, 0], b[:, 1])
+    if domain.raster is not None:
+        h = domain.raster.resolution
+        ox, oy = domain.raster.origin
+        iy, ix = np.nonzero(~domain.raster.free)
+        blocked = shapely.union_all(shapely.box(ox + ix * h, oy + iy * h, ox + (ix + 1) * h, oy + (iy + 1) * h))
+        return inside & ~shapely.intersects(blocked, lines)
+    hit = np.zeros(len(a), dtype=bool)
+    for o in domain.obstacles:
+        if o.kind == "circle":
+            hit |= shapely.distance(shapely.points(o.cx, o.cy), lines) <= o.radius
+        else:
+            hit |= shapely.intersects(o.geometry, lines)
+    return inside & ~hit

@@ -16,6 +16,40 @@ from ..grid import Grid
 __all__ = ["Rectangle", "Circle", "Polygon", "Obstacle", "RasterMap", "Domain", "nice_resolution"]
 
 
+def segments_hit_boxes(a: np.ndarray, b: np.ndarray, xmin: np.ndarray | float, ymin: np.ndarray | float,
+                       xmax: np.ndarray | float, ymax: np.ndarray | float) -> np.ndarray:
+    """Whether segments ``a[i] -> b[i]`` meet closed axis-aligned boxes (Liang-Barsky clipping).
+
+    Parameters
+    ----------
+    a, b : (N, 2) ndarray of float64
+        Segment ends, metres.
+    xmin, ymin, xmax, ymax : float or (N,) ndarray of float64
+        The box of each segment (broadcast).
+
+    Returns
+    -------
+    (N,) ndarray of bool
+        True where the closed segment and the closed box share a point.
+    """
+    t0 = np.zeros(len(a))
+    t1 = np.ones(len(a))
+    hit = np.ones(len(a), dtype=bool)
+    for axis, lo, hi in ((0, xmin, xmax), (1, ymin, ymax)):
+        p0 = a[:, axis]
+        d = b[:, axis] - p0
+        flat = d == 0
+        hit &= ~flat | ((p0 >= lo) & (p0 <= hi))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ta = (lo - p0) / d
+            tb = (hi - p0) / d
+        t_near = np.where(flat, -np.inf, np.minimum(ta, tb))
+        t_far = np.where(flat, np.inf, np.maximum(ta, tb))
+        t0 = np.maximum(t0, t_near)
+        t1 = np.minimum(t1, t_far)
+    return hit & (t0 <= t1)
+
+
 @dataclass(frozen=True)
 class Rectangle:
     """Axis-aligned closed rectangle ``[xmin, xmax] x [ymin, ymax]`` in metres."""
@@ -29,6 +63,10 @@ class Rectangle:
     def contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Exact closed membership test of points, (...) float64 -> (...) bool."""
         return (x >= self.xmin) & (x <= self.xmax) & (y >= self.ymin) & (y <= self.ymax)
+
+    def hits(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Exact test of segments ``a[i] -> b[i]`` ((N, 2) each) against the closed rectangle."""
+        return segments_hit_boxes(a, b, self.xmin, self.ymin, self.xmax, self.ymax)
 
     @property
     def geometry(self) -> BaseGeometry:
@@ -50,6 +88,17 @@ class Circle:
     def contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Exact closed membership test of points (not a polygonal approximation)."""
         return (x - self.cx) ** 2 + (y - self.cy) ** 2 <= self.radius**2
+
+    def hits(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Exact test of segments ``a[i] -> b[i]`` against the closed disc (distance to centre)."""
+        d = b - a
+        c = np.array([self.cx, self.cy])
+        length2 = np.einsum("ij,ij->i", d, d)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.clip(np.einsum("ij,ij->i", c - a, d) / length2, 0.0, 1.0)
+        t = np.where(length2 > 0, t, 0.0)
+        nearest = a + t[:, None] * d
+        return np.einsum("ij,ij->i", nearest - c, nearest - c) <= self.radius**2
 
     @property
     def geometry(self) -> BaseGeometry:
@@ -75,6 +124,12 @@ class Polygon:
         geom = self.geometry
         shapely.prepare(geom)
         return shapely.intersects_xy(geom, x, y)
+
+    def hits(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Exact test of segments ``a[i] -> b[i]`` against the closed polygon (shapely)."""
+        geom = self.geometry
+        shapely.prepare(geom)
+        return shapely.intersects(geom, shapely.linestrings(np.stack([a, b], axis=1)))
 
     def to_dict(self) -> dict:
         return {"polygon": [list(v) for v in self.vertices]}
@@ -109,6 +164,35 @@ class RasterMap:
         out = np.zeros(np.shape(x), dtype=bool)
         out[inside] = self.free[iy[inside], ix[inside]]
         return out
+
+    def segments_free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Exact test: segments ``a[i] -> b[i]`` touch no closed non-free pixel.
+
+        Pixels outside the image count as not free. Every pixel of each segment's bounding box
+        is clipped against the segment, so a segment through the shared corner of two
+        diagonal occupied pixels (a one-pixel pinch) is blocked.
+        """
+        h = self.resolution
+        ox, oy = self.origin
+        lo = np.floor((np.minimum(a, b) - (ox, oy)) / h).astype(np.int64)
+        hi = np.floor((np.maximum(a, b) - (ox, oy)) / h).astype(np.int64)
+        span = hi - lo
+        ok = np.ones(len(a), dtype=bool)
+        hgt, wid = self.free.shape
+        for dy in range(int(span[:, 1].max(initial=0)) + 1):
+            for dx in range(int(span[:, 0].max(initial=0)) + 1):
+                ix = lo[:, 0] + dx
+                iy = lo[:, 1] + dy
+                valid = (dx <= span[:, 0]) & (dy <= span[:, 1])
+                inside = (ix >= 0) & (ix < wid) & (iy >= 0) & (iy < hgt)
+                blocked = np.ones(len(a), dtype=bool)
+                blocked[inside] = ~self.free[iy[inside], ix[inside]]
+                test = valid & blocked & ok
+                if test.any():
+                    x0 = ox + ix[test] * h
+                    y0 = oy + iy[test] * h
+                    ok[np.flatnonzero(test)[segments_hit_boxes(a[test], b[test], x0, y0, x0 + h, y0 + h)]] = False
+        return ok
 
 
 def nice_resolution(length: float, *, target_cells: int = 200) -> float:
@@ -189,6 +273,23 @@ class Domain:
         for obstacle in self.obstacles:
             free &= ~obstacle.contains(x, y)
         return free
+
+    def segments_free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Exact test of straight segments ``a[i] -> b[i]`` ((N, 2) float64, metres).
+
+        True where the whole closed segment lies in free space: its ends in the domain box (the
+        box is convex) and no point on any closed obstacle (or non-free pixel).
+        """
+        a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
+        b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
+        ok = self.in_box(a[:, 0], a[:, 1]) & self.in_box(b[:, 0], b[:, 1])
+        if self.raster is not None:
+            ok[ok] = self.raster.segments_free(a[ok], b[ok])
+            return ok
+        for obstacle in self.obstacles:
+            if ok.any():
+                ok[ok] = ~obstacle.hits(a[ok], b[ok])
+        return ok
 
     def obstacle_geometry(self) -> BaseGeometry:
         """Union of the obstacles as a shapely geometry (for plotting and distances)."""

@@ -242,7 +242,10 @@ class SwarmKinematics:
     2. Candidate: ``X + v*dt*[cos theta, sin theta] + W``, ``W ~ N(0, motion_noise*dt*I)``.
     3. The move is rejected (the robot stays, ``moved = False``, and turns at the next
        step) when the candidate is not free (``domain.is_free``: in an obstacle or outside
-       the box) or conflicts with another robot (:func:`robot_conflicts`).
+       the box), when the straight segment to it touches an obstacle (exact:
+       ``domain.segments_free``, so a robot cannot cut an obstacle corner or slip through a
+       one-pixel diagonal pinch of a map), or when it conflicts with another robot
+       (:func:`robot_conflicts`).
     4. Sensors: encoder distance ``v*dt*(1 + encoder_noise*e)`` if moved, else 0; compass
        ``wrap(theta + compass_noise*c)``.
 
@@ -307,6 +310,7 @@ class SwarmKinematics:
         cand[:, 1] = self.pos[:, 1] + self._step_len * s + self._sd_w * z[2]
 
         moved = np.asarray(self.domain.is_free(cand[:, 0], cand[:, 1]), dtype=bool)
+        moved[moved] = self.domain.segments_free(self.pos[moved], cand[moved])
         moved &= ~robot_conflicts(self.pos, cand, moved, p.sensing_radius)
         self.pos[moved] = cand[moved]
         self.blocked = ~moved
