@@ -324,7 +324,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"swarmtopo {args.command}: error: {err}", file=sys.stderr)
         return 2
     except OSError as err:
-        where = f"{err.filename}: " if getattr(err, "filename", None) else ""
+        # a failed rename (atomic writes) names the temporary file first and the target second
+        name = getattr(err, "filename2", None) or getattr(err, "filename", None)
+        where = f"{name}: " if name else ""
         print(f"swarmtopo {args.command}: error: {where}{err.strerror or err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

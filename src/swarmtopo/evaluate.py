@@ -13,7 +13,8 @@ the domain rasterised on the *same* grid. The metrics are:
   correspond one to one;
 - **planning**: over a fixed-seed set of random start/goal pairs in true free space, the fraction
   the roadmap (by default :class:`swarmtopo.topomap.TopoMap`) plans and the fraction of planned
-  paths that are collision-free;
+  paths that are collision-free (exact distance > 0 to the closed squares of the true occupied
+  cells and to the outside of the grid);
 - **localisation**: the NEES of the log, when it carries true positions;
 - **failure indicators** (paper Fig. 8): the fraction of the true free area that the map takes for
   obstacle and, for every passage between two true obstacles (or an obstacle and a wall), its
@@ -103,8 +104,9 @@ class Passage:
         two sites of ``clearance(c) + clearance(n)`` (exact for grid-aligned walls).
     crossed : bool
         True when the AGVD runs through the whole throat: every true GVD cell of the pair on a
-        boundary whose width is within two cells of `width_m` has an AGVD cell closer than its
-        clearance (that is, inside the free disc around it).
+        boundary whose width is within two cells of `width_m` has an AGVD cell no farther than its
+        clearance (that is, in the closed free disc around it; in a two-cell gap the AGVD holds one
+        of the two cells, one clearance away from the other).
     """
 
     sites: tuple[int, int]
@@ -155,8 +157,10 @@ class Evaluation:
     agvd_loops : tuple of int
         Per hole, the number of true obstacles with a cell in it.
     agvd_topology_ok : bool
-        ``b0 == 1`` and every hole contains exactly one true obstacle and every true obstacle lies
-        in exactly one hole.
+        ``b0`` equals the number of true free regions (8-connected components of the true free
+        cells) holding AGVD cells -- 1 in a connected domain; a region the robots never reach may
+        hold none -- and every hole contains exactly one true obstacle and every true obstacle
+        lies in exactly one hole.
     planning_pairs, planning_planned, planning_safe_paths : int
         Start/goal pairs tried, pairs the roadmap planned, planned paths free of collisions.
     planning_success : float
@@ -406,21 +410,14 @@ class Planner(Protocol):
     def plan(self, start: np.ndarray, goal: np.ndarray) -> Any: ...
 
 
-def _polyline_free(free: np.ndarray, grid: Grid, pts: np.ndarray) -> bool:
-    step = grid.resolution / 4.0
-    seg = np.diff(pts, axis=0)
-    lengths = np.hypot(seg[:, 0], seg[:, 1])
-    samples = [pts[:1]]
-    for p, d, length in zip(pts[:-1], seg, lengths):
-        n = max(1, int(math.ceil(length / step)))
-        t = (np.arange(1, n + 1) / n)[:, None]
-        samples.append(p + t * d)
-    q = np.concatenate(samples)
-    iy, ix = grid.index_of(q[:, 0], q[:, 1])
-    inside = grid.contains_index(iy, ix)
-    if not inside.all():
-        return False
-    return bool(free[iy, ix].all())
+def _polyline_free(field: Any, pts: np.ndarray) -> bool:
+    """Whether a polyline keeps a positive distance from the true obstacle set.
+
+    Exact (:class:`swarmtopo.topomap.ClearanceField`: the closed squares of the occupied cells
+    and everything outside the grid), so a segment through the corner shared by two occupied
+    cells, or clipping a cell by less than any sampling step, counts as a collision.
+    """
+    return bool(field.polyline_min(pts) > 0)
 
 
 def _path_points(path: Any) -> np.ndarray:
@@ -448,11 +445,13 @@ def _planning(planner: Planner | None, truth: GroundTruth, *, n_pairs: int, seed
     free_cells = np.argwhere(~truth.occupied)
     if planner is None or n_pairs <= 0 or len(free_cells) == 0:
         return 0, 0, 0
+    from .topomap import ClearanceField
+
     rng = np.random.default_rng(seed)
     pick = rng.integers(0, len(free_cells), size=(n_pairs, 2))
     g = truth.grid
     planned = safe = 0
-    true_free = ~truth.occupied
+    field = ClearanceField(truth.occupied, g)
     for i, j in pick:
         start = np.array([g.x_centers[free_cells[i, 1]], g.y_centers[free_cells[i, 0]]])
         goal = np.array([g.x_centers[free_cells[j, 1]], g.y_centers[free_cells[j, 0]]])
@@ -465,7 +464,7 @@ def _planning(planner: Planner | None, truth: GroundTruth, *, n_pairs: int, seed
             pts = np.vstack([start, pts])
         if np.hypot(*(pts[-1] - goal)) > 1e-9:
             pts = np.vstack([pts, goal])
-        safe += _polyline_free(true_free, g, pts)
+        safe += _polyline_free(field, pts)
     return n_pairs, planned, safe
 
 
@@ -529,6 +528,12 @@ def _loops(agvd: np.ndarray, truth: GroundTruth) -> tuple[tuple[int, ...], bool]
     return tuple(int(v) for v in per_hole), ok
 
 
+def _free_regions_with(mask: np.ndarray, truth: GroundTruth) -> int:
+    """Number of 8-connected components of the true free space that hold AGVD cells."""
+    regions, _ = ndimage.label(~truth.occupied, structure=_EIGHT)
+    return int(np.count_nonzero(np.unique(regions[mask])))
+
+
 def _passages(truth: GroundTruth, agvd_dist: np.ndarray) -> tuple[Passage, ...]:
     """Narrowest stretch of the true GVD per pair of sites (not two walls)."""
     free = ~truth.occupied
@@ -554,7 +559,7 @@ def _passages(truth: GroundTruth, agvd_dist: np.ndarray) -> tuple[Passage, ...]:
         width = clr[ca] + clr[cb]
         wmin = float(width.min())
         throat = np.unique(np.concatenate([ca[width <= wmin + 2 * h], cb[width <= wmin + 2 * h]]))
-        crossed = bool((dist[throat] < clr[throat]).all())
+        crossed = bool((dist[throat] <= clr[throat] + 1e-9 * h).all())
         out.append(Passage((int(key[0]), int(key[1])), wmin, crossed))
     out.sort(key=lambda p: (p.width_m, p.sites))
     return tuple(out)
@@ -639,7 +644,7 @@ def evaluate_map(obstacles: np.ndarray, agvd: np.ndarray, truth: GroundTruth | O
     min_clear = float(truth.clearance[mask].min()) if cells else math.nan
     betti = agvd_betti(mask)
     loops, loops_ok = _loops(mask, truth)
-    topology_ok = bool(betti[0] == 1 and loops_ok)
+    topology_ok = bool(betti[0] == _free_regions_with(mask, truth) and loops_ok)
 
     planner_obj, method = _make_planner(planner, mask, seg, grid)
     pairs, planned, safe = _planning(planner_obj, truth, n_pairs=n_pairs, seed=seed)
@@ -836,9 +841,13 @@ def load_evaluation(out_dir: str | Path) -> dict[str, Any] | None:
     if not path.exists():
         return None
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as err:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
         raise ParameterError(f"{path}: cannot read evaluation: {err}") from err
+    if not isinstance(data, dict):
+        raise ParameterError(f"{path}: expected a JSON object (the output of 'swarmtopo evaluate'), "
+                             f"got {type(data).__name__}")
+    return data
 
 
 def evaluate_and_write(out_dir: str | Path, domain: Domain | str | Path | None = None, *,

@@ -347,6 +347,11 @@ def parse_experiment(data: Any, *, source: str | Path = "<experiment>") -> Exper
     exp = Experiment(name, description, src, domains, robots, durations, speeds, seeds, simulation, build,
                      pairs, planning_seed, threshold, outputs)
     _check_combinations(exp)
+    names = [spec.run for spec in exp.runs()]
+    clash = sorted({n for n in names if names.count(n) > 1})
+    if clash:
+        raise ParameterError(f"{src}: fields 'durations'/'speed': values too close to tell apart in the run names "
+                             f"(runs/<run>/ would be overwritten): {', '.join(clash[:3])}")
     return exp
 
 

@@ -15,6 +15,7 @@ import zipfile
 import zlib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
+from numbers import Real
 from pathlib import Path
 from typing import Any
 
@@ -78,6 +79,12 @@ class BuildParams:
     ph_backend: str = "cripser"
 
     def validate(self) -> None:
+        """Raise :class:`~swarmtopo.errors.ParameterError` naming the first invalid field."""
+        for name in ("resolution", "quantile", "C", "support_sigmas", "delta_min", "delta_max"):
+            v = getattr(self, name)
+            if (v is None and name == "resolution") or (isinstance(v, Real) and not isinstance(v, bool)):
+                continue
+            raise ParameterError(f"{name}: expected a number, got {v!r}")
         if self.resolution is not None and not (self.resolution > 0 and math.isfinite(self.resolution)):
             raise ParameterError(f"resolution: expected a positive number of metres, got {self.resolution!r}")
         if self.rescale not in ("quantile", "max"):

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ._io import atomic_path
+from .errors import ParameterError
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -23,6 +24,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "new_axes",
+    "figure_format",
     "save_figure",
     "plot_domain",
     "plot_log",
@@ -55,12 +57,38 @@ def new_axes(ax: "Axes | None" = None, *, figsize: tuple[float, float] = (6, 6))
     return ax
 
 
+def figure_format(path: str | Path) -> str:
+    """The image format that `path`'s suffix names (``"png"`` without a suffix).
+
+    Raises
+    ------
+    ParameterError
+        Naming the path, when matplotlib cannot write that format.
+    """
+    _plt()
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    fmt = Path(path).suffix.lstrip(".").lower() or "png"
+    supported = FigureCanvasBase.get_supported_filetypes()
+    if fmt not in supported:
+        raise ParameterError(f"{path}: unsupported figure format {fmt!r}; expected a suffix among "
+                             f"{', '.join('.' + k for k in sorted(supported))}")
+    return fmt
+
+
 def save_figure(fig: "Figure", path: str | Path, *, dpi: int = 130) -> Path:
-    """Save `fig` atomically (temporary file, then rename) and close it."""
+    """Save `fig` atomically (temporary file, then rename) and close it.
+
+    Raises
+    ------
+    ParameterError
+        When the suffix of `path` names a format matplotlib cannot write (nothing is written).
+    """
     plt = _plt()
     path = Path(path)
+    fmt = figure_format(path)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".") or "png")
+        fig.savefig(tmp, dpi=dpi, format=fmt)
     plt.close(fig)
     return path
 
@@ -117,7 +145,15 @@ def plot_log(log: "RobotLog", domain: "Domain | None" = None, ax: "Axes | None" 
 
     Solid lines are the estimates (means), dashed lines the true paths (when the log has them);
     the ellipses, drawn at evenly spaced records, show how the odometry uncertainty grows.
+
+    Raises
+    ------
+    ParameterError
+        When `n_robots` or `n_ellipses` is not a positive integer.
     """
+    for name, v in (("n_robots", n_robots), ("n_ellipses", n_ellipses)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+            raise ParameterError(f"{name}: expected a positive integer, got {v!r}")
     ax = new_axes(ax)
     if domain is not None:
         plot_domain(domain, ax, alpha=0.35, title="")

@@ -131,6 +131,32 @@ def test_plot_log_writes_a_figure(tmp_path, small_log):
     assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_writing_onto_a_folder_names_the_folder_not_the_temporary_file(tmp_path, small_log, capsys):
+    target = tmp_path / "log.png"
+    target.mkdir()
+    assert main(["plot-log", str(small_log), "-o", str(target)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{target}: " in err and ".tmp" not in err
+    assert target.is_dir() and [p.name for p in tmp_path.iterdir()] == ["log.png"]  # no temporary file left
+
+
+@pytest.mark.parametrize("robots", ["0", "-1"])
+def test_plot_log_needs_a_positive_number_of_robots(tmp_path, small_log, capsys, robots):
+    fig = tmp_path / "log.png"
+    assert main(["plot-log", str(small_log), "--robots", robots, "-o", str(fig)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"n_robots: expected a positive integer, got {robots}" in err
+    assert not fig.exists()
+
+
+def test_plot_log_unknown_figure_format_exits_2_with_one_line(tmp_path, small_log, capsys):
+    fig = tmp_path / "log.xyz"
+    assert main(["plot-log", str(small_log), "-o", str(fig)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "log.xyz" in err and "unsupported figure format 'xyz'" in err
+    assert not fig.exists() and list(tmp_path.glob(".log.xyz*")) == []
+
+
 # --------------------------------------------------------------------------- bad input
 
 

@@ -212,6 +212,50 @@ def test_loops_must_enclose_exactly_one_obstacle_each():
     assert ev.agvd_betti == (2, 2) and not ev.agvd_topology_ok
 
 
+def test_perfect_map_of_a_domain_split_in_two_rooms_has_the_right_topology():
+    """A wall from the south to the north edge makes two free regions: the exact AGVD has one
+    component per room (b0 = 2), which is correct, not a broken roadmap."""
+    from swarmtopo.domain import OccupancyGrid
+    from swarmtopo.pipeline import build_from_occupancy
+
+    occ = np.zeros((40, 60), dtype=bool)
+    occ[:, 28:32] = True  # the wall
+    occ[15:25, 10:18] = True  # one obstacle in the west room
+    grid = _grid(40, 60)
+    r = build_from_occupancy(OccupancyGrid(occ, grid))
+    truth = ground_truth(occ, grid)
+    ev = evaluate_map(r.segmentation.labels, r.agvd.mask, truth, planner=None)
+    assert ev.true_obstacles == 1 and ev.agvd_betti == (2, 1) and ev.agvd_loops == (1,)
+    assert ev.agvd_topology_ok and ev.map_correct
+    # a roadmap of the west room only (the robots never reached the east one) is still correct ...
+    west = r.agvd.mask & (np.arange(60)[None, :] < 28)
+    assert evaluate_map(r.segmentation.labels, west, truth, planner=None).agvd_topology_ok
+    # ... but one broken into two pieces inside a room is not
+    broken = west.copy()
+    broken[:, 5] = False
+    ev = evaluate_map(r.segmentation.labels, broken, truth, planner=None)
+    assert ev.agvd_betti[0] > 1 and not ev.agvd_topology_ok
+
+
+@pytest.mark.parametrize("gap", [2, 3])
+def test_the_exact_agvd_runs_through_a_narrow_gap(gap):
+    """Two obstacles `gap` cells apart: the exact map's AGVD passes between them."""
+    from swarmtopo.domain import OccupancyGrid
+    from swarmtopo.pipeline import build_from_occupancy
+
+    occ = np.zeros((40, 60), dtype=bool)
+    occ[12:28, 10:28] = True
+    occ[12:28, 28 + gap:50] = True
+    grid = _grid(40, 60)
+    r = build_from_occupancy(OccupancyGrid(occ, grid))
+    truth = ground_truth(occ, grid)
+    assert r.agvd.mask[12:28, 28:28 + gap].any(axis=1).all()  # the AGVD does run through the gap
+    ev = evaluate_map(r.segmentation.labels, r.agvd.mask, truth, planner=None)
+    (p,) = [p for p in ev.passages if p.sites == (1, 2)]
+    assert p.width_m == pytest.approx(gap * H)  # the free width: sum of the two cells' clearances
+    assert p.crossed and ev.narrowest_passage_crossed
+
+
 def test_betti_numbers_match_gvd_module():
     gvd = pytest.importorskip("swarmtopo.gvd")
     rng = np.random.default_rng(3)
@@ -279,6 +323,18 @@ def test_a_topomap_planner_object_is_named_and_its_paths_are_safe():
     assert ev.planning_method == "swarmtopo.topomap"
     assert ev.planning_success == 1.0 and ev.planning_safe == 1.0
     assert evaluate_map(seg, truth.gvd, truth, planner=_Straight(), n_pairs=1).planning_method == "_Straight"
+
+
+def test_a_path_through_the_corner_of_two_occupied_cells_is_a_collision():
+    """2 x 2 cells, the two off-diagonal ones occupied: the straight line between the free cells'
+    centres passes through the single point where the two obstacle squares touch."""
+    occ = np.array([[False, True], [True, False]])
+    grid = Grid(1.0, (0.0, 0.0), (2, 2))
+    truth = ground_truth(occ, grid)
+    ev = evaluate_map(np.where(occ, -1, 0), np.zeros((2, 2), bool), truth, planner=_Straight(), n_pairs=40)
+    assert ev.planning_planned == 40
+    # start and goal are the two free cells' centres: only the pairs that stay in one cell are safe
+    assert 0 < ev.planning_safe_paths < 40
 
 
 @pytest.mark.parametrize("name", ["agvd", "topomap", ""])

@@ -67,10 +67,13 @@ evaluation: {pairs: 5, seed: 2}
     (BASE + "simulation: {p_turn: 3.0}\n", r"exp\.yaml: simulation parameters .*p_turn"),
     (BASE + "build: {resolutoin: 0.05}\n", r"field 'build': unknown key\(s\) 'resolutoin'"),
     (BASE + "build: {rescale: cubic}\n", r"field 'build': rescale"),
+    (BASE + "build: {resolution: fine}\n", r"field 'build': resolution: expected a number, got 'fine'"),
+    (BASE + "build: {quantile: [0.9]}\n", r"field 'build.quantile': expected a single value"),
     (BASE + "evaluation: {pairs: -1}\n", r"field 'evaluation.pairs'"),
     (BASE + "evaluation: {trials: 3}\n", r"field 'evaluation': unknown key"),
     (BASE + "outputs: {maps: yes please}\n", r"field 'outputs.maps': expected true or false"),
     (BASE + "success_threshold: 2\n", r"field 'success_threshold'"),
+    (BASE.replace("durations: 20", "durations: [20, 20.0000001]"), r"too close to tell apart in the run names"),
     ("- just a list\n", r"exp\.yaml: expected a YAML mapping"),
     ("domains: [square-1\n", r"exp\.yaml: line \d+ malformed YAML"),
 ])

@@ -117,6 +117,17 @@ def test_report_bad_maps_name_the_file(tmp_path):
     assert main(["report", str(out)]) == 2
 
 
+def test_report_evaluation_that_is_not_an_object_names_the_file(tmp_path, capsys):
+    out = _make_out(tmp_path / "out", with_log=False)
+    (out / "evaluation.json").write_text("[1, 2]")
+    with pytest.raises(ParameterError, match=r"evaluation\.json: expected a JSON object"):
+        render_report(out)
+    assert main(["report", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "evaluation.json" in err
+    assert not (out / "report.html").exists()
+
+
 # --------------------------------------------------------------------------- in the browser
 
 

@@ -76,6 +76,7 @@ def test_plan_to_stdout_and_fewer_classes_message(out_dir, capsys):
     (["--start", "0.1", "0.1", "--goal", "1.9", "1.9", "--k", "0"], "k:"),
     (["--start", "0.1", "0.1", "--goal", "1.9", "1.9", "--clearance-weight", "-1"], "clearance_weight"),
     (["--start", "0.1", "--goal", "1.9", "1.9"], "expected 2 arguments"),
+    (["--start", "0.1", "0.1", "--goal", "1.9", "1.9", "--plot", "fig.xyz"], "unsupported figure format 'xyz'"),
 ])
 def test_plan_errors_exit_2_with_one_line(out_dir, capsys, argv, needle):
     rc = _main_exit(["plan", str(out_dir), *argv])

@@ -115,3 +115,29 @@ def test_load_errors(tmp_path):
     (tmp_path / "bad.geojson").write_text('{"type": "FeatureCollection"}')
     with pytest.raises(ParameterError):
         read_graph(tmp_path / "bad.geojson")
+
+
+@pytest.mark.parametrize("content, needle", [
+    ("[1, 2]", "expected a node-link object, got list"),
+    ('{"nodes": [{"id": 0, "y": 0.5, "clearance": 0.1, "cells": []}], "edges": []}', "node 0: field 'x'"),
+])
+def test_malformed_node_link_json_names_the_file_and_field(tmp_path, content, needle):
+    (tmp_path / "topomap.json").write_text(content)
+    with pytest.raises(ParameterError, match="topomap.json") as info:
+        read_graph(tmp_path / "topomap.json")
+    assert needle in str(info.value)
+
+
+def test_a_saved_graph_missing_an_edge_field_is_a_parameter_error(result, tmp_path):
+    from swarmtopo.cli import main
+
+    write_outputs(result, tmp_path, figures=False)
+    data = json.loads((tmp_path / "topomap.json").read_text())
+    del data["edges"][0]["min_clearance"]
+    (tmp_path / "topomap.json").write_text(json.dumps(data))
+    with pytest.raises(ParameterError, match=r"topomap.json: edge .*field 'min_clearance'"):
+        TopoMap.load(tmp_path)
+    assert main(["plan", str(tmp_path), "--start", "0.1", "0.1", "--goal", "1.9", "1.9"]) == 2
+    (tmp_path / "topomap.graphml").write_text("<graphml><not closed")
+    with pytest.raises(ParameterError, match="topomap.graphml"):
+        read_graph(tmp_path / "topomap.graphml")

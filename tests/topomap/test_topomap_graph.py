@@ -46,7 +46,8 @@ def _obstacle_geometry(labels: np.ndarray, grid: Grid):
     return shapely.union_all(list(shapely.box(xe[ix], ye[iy], xe[ix + 1], ye[iy + 1])) + [frame])
 
 
-def _check_invariants(g: nx.MultiGraph, mask: np.ndarray, n_obstacles: int, grid: Grid) -> None:
+def _check_invariants(g: nx.MultiGraph, mask: np.ndarray, n_obstacles: int, grid: Grid,
+                      labels: np.ndarray) -> None:
     # cycle rank E - V + C equals N_O (parallel edges and self-loops count)
     assert cycle_rank(g) == n_obstacles
     b0, b1 = betti_numbers(mask)
@@ -64,7 +65,8 @@ def _check_invariants(g: nx.MultiGraph, mask: np.ndarray, n_obstacles: int, grid
         assert d["kind"] == expected
         if deg == 2:
             assert g.has_edge(w, w)
-    # geometry: polylines join their end nodes through 8-adjacent cell centres
+    # geometry: polylines join their end nodes through 8-adjacent cell centres (AGVD cells, or
+    # the free cell a diagonal step would otherwise cut the corner of an obstacle beside)
     h = grid.resolution
     for u, v, d in g.edges(data=True):
         p = np.asarray(d["polyline"])
@@ -76,7 +78,12 @@ def _check_invariants(g: nx.MultiGraph, mask: np.ndarray, n_obstacles: int, grid
         steps = np.abs(np.diff(p, axis=0)) / h
         assert np.all(steps.max(axis=1) <= 1 + 1e-9) and np.all(steps.max(axis=1) >= 1 - 1e-9)
         iy, ix = grid.index_of(p[:, 0], p[:, 1])
-        assert mask[iy, ix].all()
+        detour = ~mask[iy, ix]
+        assert not detour[0] and not detour[-1]
+        for j in np.flatnonzero(detour):
+            assert labels[iy[j], ix[j]] == 0 and mask[iy[j - 1], ix[j - 1]] and mask[iy[j + 1], ix[j + 1]]
+            assert abs(iy[j + 1] - iy[j - 1]) == 1 and abs(ix[j + 1] - ix[j - 1]) == 1
+            assert labels[iy[j - 1] + iy[j + 1] - iy[j], ix[j - 1] + ix[j + 1] - ix[j]] != 0
         assert d["length"] == pytest.approx(float(np.hypot(*np.diff(p, axis=0).T).sum()), rel=1e-12)
         assert 0 < d["min_clearance"] <= d["mean_clearance"] + 1e-12
 
@@ -85,7 +92,7 @@ def _check_invariants(g: nx.MultiGraph, mask: np.ndarray, n_obstacles: int, grid
 def test_invariants_before_and_after_pruning(built, name):
     d, r, g, pg = built(name)
     for graph in (g, pg):
-        _check_invariants(graph, r.agvd.mask, r.n_obstacles, r.grid)
+        _check_invariants(graph, r.agvd.mask, r.n_obstacles, r.grid, r.segmentation.labels)
     # pruning removed exactly the four corner spurs and nothing else
     assert sum(1 for w in g if g.degree(w) == 1) == 4
     assert sum(1 for w in pg if pg.degree(w) == 1) == 0
@@ -171,6 +178,59 @@ def test_small_cell_sets(name):
     pg = prune(g, min_length=1e9)
     assert cycle_rank(pg) == cycle_rank(g)
     assert nx.number_connected_components(pg) == nx.number_connected_components(g)
+
+
+def _corner_case():
+    """A diagonal chain of AGVD cells (2, 2) .. (9, 9) passing the corner of the occupied cell (5, 4)."""
+    grid = Grid(0.05, (0.0, 0.0), (12, 12))
+    m = np.zeros((12, 12), bool)
+    m[np.arange(2, 10), np.arange(2, 10)] = True
+    obs = np.zeros((12, 12), np.int32)
+    obs[5, 4] = 1  # beside the step (4, 4) -> (5, 5); its other side, (4, 5), is free
+    return grid, m, obs
+
+
+def test_diagonal_steps_do_not_cut_obstacle_corners():
+    grid, m, obs = _corner_case()
+    g = build_graph(m, obs, grid)
+    (u, v, d), = g.edges(data=True)
+    h = grid.resolution
+    exact = shapely.distance(shapely.linestrings(np.asarray(d["polyline"])), _obstacle_geometry(obs, grid))
+    assert exact == pytest.approx(h / 2, abs=1e-12)  # the step goes round through the free cell (4, 5)
+    assert d["min_clearance"] == pytest.approx(exact, abs=1e-12)
+    assert [grid.x_centers[5], grid.y_centers[4]] in d["polyline"]
+    assert d["length"] == pytest.approx(h * (6 * np.sqrt(2) + 2))
+    assert graph_cells(g) and set(graph_cells(g)) == {tuple(c) for c in np.argwhere(m).tolist()}
+
+
+def test_a_zero_width_gap_has_zero_clearance():
+    """Both cells beside a diagonal step occupied: the roadmap edge touches them (clearance 0), even
+    where floating point puts the segment 1e-17 m off the shared corner."""
+    from swarmtopo.topomap import ClearanceField
+
+    grid, m, obs = _corner_case()
+    obs[4, 5] = 2
+    g = build_graph(m, obs, grid)
+    assert [d["min_clearance"] for _, _, d in g.edges(data=True)] == [0.0]
+    occ = np.zeros((12, 12), bool)
+    occ[5, 8] = True
+    field = ClearanceField(occ, grid)
+    assert field.polyline_min(np.array([[0.425, 0.225], [0.475, 0.275]])) == 0.0  # through its corner
+    occ = np.zeros((12, 12), bool)
+    occ[3, 2] = True
+    assert ClearanceField(occ, grid).at(0.15, 0.15) == 0.0  # the corner point itself
+
+
+def test_roadmap_clearance_is_zero_or_at_least_half_a_cell_on_a_map_with_diagonal_walls(shared_maps_dir):
+    """Polyline vertices are free cell centres and steps are 4-steps or corner-free diagonals, so an
+    edge's clearance is 0 (a zero-width gap) or >= h/2 -- never a touch rounded to a tiny value."""
+    d = load_domain(shared_maps_dir / "depot.yaml")
+    r = build_from_occupancy(rasterize(d), domain=d)
+    g = build_graph(r.agvd.mask, r.segmentation.labels, r.grid)
+    h = r.grid.resolution
+    mins = np.array([e["min_clearance"] for _, _, e in g.edges(data=True)])
+    assert ((mins == 0) | (mins >= h / 2 - 1e-12)).all(), np.sort(mins[(mins > 0) & (mins < h / 2)])[:5]
+    assert (mins >= h / 2 - 1e-12).mean() > 0.8
 
 
 def test_bad_inputs():

@@ -43,6 +43,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from .._io import atomic_write
     from ..topomap import TopoMap
 
+    if args.plot:
+        from ..plot import figure_format
+
+        figure_format(args.plot)  # a bad suffix fails before anything is planned or written
     topo = TopoMap.load(args.out_dir)
     result = topo.plan(tuple(args.start), tuple(args.goal), k=args.k, clearance_weight=args.clearance_weight,
                        connect=args.connect)

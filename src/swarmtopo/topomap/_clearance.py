@@ -12,6 +12,7 @@ wall-attached cells) and everything outside the open grid rectangle ``R`` (the w
 around the grid). The *clearance* of a point ``p`` is the Euclidean distance ``dist(p, O)`` in
 metres (0 on ``O``). A point or polyline is *collision-free on the map* when its clearance is
 strictly positive everywhere; this is the collision check of the planner and of the tests.
+Computed distances below ``1e-9 h`` are floating-point noise of a touch and are returned as 0.
 
 For cell centres the clearance is ``h/2`` next to an occupied 4-neighbour, ``h/sqrt(2)`` next to
 an occupied diagonal neighbour only, and so on (the distance to the nearest square, not to the
@@ -260,7 +261,7 @@ class ClearanceField:
         xmin, ymin, xmax, ymax = self._bounds
         best = np.minimum(np.minimum(x - xmin, xmax - x), np.minimum(y - ymin, ymax - y))
         if self._kd is None:
-            return best
+            return self._snap(best)
         h = self.grid.resolution
         half = 0.5 * h
         reach = h * math.sqrt(0.5) * (1 + 1e-9) + 1e-12
@@ -284,13 +285,18 @@ class ClearanceField:
                     ex = np.maximum(np.abs(x[j] - cand[:, 0]) - half, 0.0)
                     ey = np.maximum(np.abs(y[j] - cand[:, 1]) - half, 0.0)
                     best[j] = min(best[j], float(np.hypot(ex, ey).min()))
-        return best
+        return self._snap(best)
 
     def _nearest(self, geoms: np.ndarray) -> np.ndarray:
         idx, dist = self._tree.query_nearest(geoms, return_distance=True, all_matches=False)
         out = np.full(len(geoms), np.inf)
         np.minimum.at(out, idx[0], dist)
-        return out
+        return self._snap(out)
+
+    def _snap(self, d: np.ndarray) -> np.ndarray:
+        """Distances below ``1e-9 h`` are rounding noise of a touch (a segment through a square's
+        corner evaluates to about 1e-18 m, not 0): they are 0, so a touch is never collision-free."""
+        return np.where(d < 1e-9 * self.grid.resolution, 0.0, d)
 
 
 def _subdivide(pts: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -56,9 +57,11 @@ def graph_to_json(g: nx.MultiGraph) -> dict[str, Any]:
 
 def graph_from_json(data: dict[str, Any]) -> nx.MultiGraph:
     """Inverse of :func:`graph_to_json`."""
+    if not isinstance(data, dict):
+        raise ParameterError(f"topomap JSON: expected a node-link object, got {type(data).__name__}")
     try:
         g = nx.node_link_graph(data, directed=False, multigraph=True, edges="edges")
-    except (KeyError, TypeError, nx.NetworkXError) as err:
+    except (KeyError, TypeError, AttributeError, nx.NetworkXError) as err:
         raise ParameterError(f"topomap JSON: not a node-link graph ({err})") from err
     return nx.MultiGraph(g)
 
@@ -89,7 +92,12 @@ def write_graphml(g: nx.MultiGraph, path: str | Path) -> Path:
 
 def read_graphml(path: str | Path) -> nx.MultiGraph:
     """Read a graph written by :func:`write_graphml`."""
-    h = nx.read_graphml(path, node_type=int, edge_key_type=int, force_multigraph=True)
+    from xml.etree.ElementTree import ParseError
+
+    try:
+        h = nx.read_graphml(path, node_type=int, edge_key_type=int, force_multigraph=True)
+    except (ParseError, ValueError, KeyError, nx.NetworkXError) as err:
+        raise ParameterError(f"{path}: not a swarmtopo GraphML roadmap ({err})") from err
     g = nx.MultiGraph()
     g.graph.update(_decode({k: v for k, v in h.graph.items() if k not in ("node_default", "edge_default")},
                            _GRAPH_LISTS))
@@ -125,6 +133,8 @@ def graph_to_geojson(g: nx.MultiGraph) -> dict[str, Any]:
 
 def graph_from_geojson(data: dict[str, Any]) -> nx.MultiGraph:
     """Inverse of :func:`graph_to_geojson`."""
+    if not isinstance(data, dict):
+        raise ParameterError(f"topomap GeoJSON: expected a FeatureCollection object, got {type(data).__name__}")
     try:
         g = nx.MultiGraph()
         g.graph.update(data["swarmtopo"])
@@ -141,7 +151,7 @@ def graph_from_geojson(data: dict[str, Any]) -> nx.MultiGraph:
                 attrs = {k: v for k, v in p.items() if k not in ("feature", "source", "target", "key")}
                 g.add_edge(p["source"], p["target"], key=p["key"], polyline=f["geometry"]["coordinates"],
                            polyline_from=p["source"], **attrs)
-    except (KeyError, TypeError, ValueError) as err:
+    except (KeyError, TypeError, ValueError, AttributeError) as err:
         raise ParameterError(f"topomap GeoJSON: missing or malformed member ({err!r})") from err
     return _ordered(g)
 
@@ -191,11 +201,53 @@ def read_graph(path: str | Path) -> nx.MultiGraph:
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix == ".graphml":
-        return read_graphml(p)
-    if suffix not in (".json", ".geojson"):
+        g = read_graphml(p)
+    elif suffix not in (".json", ".geojson"):
         raise ParameterError(f"{p}: expected a .graphml, .json or .geojson roadmap file")
-    try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as err:
-        raise ParameterError(f"{p}: not valid JSON ({err})") from err
-    return graph_from_geojson(data) if suffix == ".geojson" else graph_from_json(data)
+    else:
+        try:
+            data = json.loads(p.read_text(encoding="utf-8"))
+        except (json.JSONDecodeError, UnicodeDecodeError) as err:
+            raise ParameterError(f"{p}: not valid JSON ({err})") from err
+        try:
+            g = graph_from_geojson(data) if suffix == ".geojson" else graph_from_json(data)
+        except ParameterError as err:
+            raise ParameterError(f"{p}: {err}") from err
+    _check_graph(g, p)
+    return g
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _is_points(v: Any) -> bool:
+    return (isinstance(v, list) and len(v) > 0
+            and all(isinstance(q, list) and len(q) == 2 and all(_is_number(c) for c in q) for q in v))
+
+
+def _check_graph(g: nx.MultiGraph, where: Path) -> None:
+    """Raise ParameterError naming the element and field that a roadmap graph lacks or has malformed."""
+    for n, d in g.nodes(data=True):
+        for key in ("x", "y", "clearance"):
+            if not _is_number(d.get(key)):
+                raise ParameterError(f"{where}: node {n!r}: field {key!r}: expected a finite number, "
+                                     f"got {d.get(key)!r}")
+        if not isinstance(d.get("cells"), list):
+            raise ParameterError(f"{where}: node {n!r}: field 'cells': expected a list of [iy, ix], "
+                                 f"got {d.get('cells')!r}")
+    for u, v, k, d in g.edges(keys=True, data=True):
+        edge = f"edge ({u!r}, {v!r}, key {k!r})"
+        if not _is_points(d.get("polyline")):
+            raise ParameterError(f"{where}: {edge}: field 'polyline': expected a non-empty list of [x, y] "
+                                 "in metres")
+        if d.get("polyline_from") not in (u, v):
+            raise ParameterError(f"{where}: {edge}: field 'polyline_from': expected one of its end nodes, "
+                                 f"got {d.get('polyline_from')!r}")
+        for key in _EDGE_SCALARS:
+            if not _is_number(d.get(key)):
+                raise ParameterError(f"{where}: {edge}: field {key!r}: expected a finite number, "
+                                     f"got {d.get(key)!r}")
+        if not isinstance(d.get("cells"), list):
+            raise ParameterError(f"{where}: {edge}: field 'cells': expected a list of [iy, ix], "
+                                 f"got {d.get('cells')!r}")

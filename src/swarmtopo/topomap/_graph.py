@@ -38,7 +38,9 @@ Node ``n``: ``x``, ``y`` (m, centre of the node's representative cell), ``kind``
 (m, at ``(x, y)``).
 
 Edge ``(u, v, key)``: ``polyline`` (``[[x, y], ...]``, m, cell centres from the node named by
-``polyline_from`` to the other end node, both end points being the nodes' ``(x, y)``),
+``polyline_from`` to the other end node, both end points being the nodes' ``(x, y)``; a diagonal
+step that would touch the corner of an occupied cell goes through the centre of the free cell it
+passes instead, see :func:`_corner_free_polyline`),
 ``polyline_from`` (node id), ``cells`` (the edge's own cells, ``[[iy, ix], ...]``, in order along
 the chain), ``length`` (m), ``min_clearance`` (m, exact minimum along the polyline),
 ``mean_clearance`` (m, length-weighted mean along the polyline), ``inv_clearance`` (the
@@ -306,6 +308,7 @@ def build_graph(agvd: np.ndarray, obstacles: np.ndarray, grid: Grid, *,
 
     # ---- geometry
     xc, yc = grid.x_centers, grid.y_centers
+    occupied = obs != 0
     reps = [_representative(members, cells) for members in node_cells]
     parents = [_bfs_parents(reps[k], set(members), nbrs) for k, members in enumerate(node_cells)]
 
@@ -342,7 +345,7 @@ def build_graph(agvd: np.ndarray, obstacles: np.ndarray, grid: Grid, *,
                    clearance=float(field.at(x, y)))
     for e, (u, cu, v, chain, cv) in enumerate(edges):
         ids = inner_path(u, cu) + chain + inner_path(v, cv)[::-1]
-        poly = [centre(i) for i in ids]
+        poly = _corner_free_polyline(cells[ids], occupied, xc, yc)
         g.add_edge(u, v, polyline=poly, polyline_from=u, cells=cell_list(chain) + extra_edge.get(e, []))
     _set_edge_geometry(g, field)
     for w in [w for w in g.nodes if _dissolvable(g, w)]:
@@ -350,6 +353,26 @@ def build_graph(agvd: np.ndarray, obstacles: np.ndarray, grid: Grid, *,
             dissolve(g, w)
     set_kinds(g)
     return relabel(g)
+
+
+def _corner_free_polyline(path: np.ndarray, occupied: np.ndarray, xc: np.ndarray, yc: np.ndarray
+                          ) -> list[list[float]]:
+    """Cell centres along `path` ((n, 2) ``[iy, ix]``, consecutive cells 8-adjacent), in metres.
+
+    A diagonal step whose straight segment would pass through the corner of an occupied cell
+    (one of the two cells it passes between is occupied, the other free) goes through the free
+    one's centre instead, so the polyline keeps a positive clearance (h/2 there). A step between
+    two occupied cells (a zero-width gap) is left straight: its clearance is 0.
+    """
+    out = [[float(xc[path[0, 1]]), float(yc[path[0, 0]])]]
+    for (y0, x0), (y1, x1) in zip(path[:-1].tolist(), path[1:].tolist()):
+        if y0 != y1 and x0 != x1:
+            a, b = occupied[y1, x0], occupied[y0, x1]
+            if a != b:
+                cy, cx = (y0, x1) if a else (y1, x0)
+                out.append([float(xc[cx]), float(yc[cy])])
+        out.append([float(xc[x1]), float(yc[y1])])
+    return out
 
 
 def _component(start: int, nbrs: list[list[int]], member) -> list[int]:
