@@ -236,10 +236,16 @@ def occupancy_for(domain: Domain, resolution: float | None) -> OccupancyGrid:
 # --------------------------------------------------------------------------- outputs
 
 
+STALE_OUTPUTS = ("evaluation.json", "report.html")
+"""Files of an output folder derived from its maps, removed when new maps are written."""
+
+
 def write_outputs(result: MapResult, out_dir: str | Path, *, figures: bool = True) -> Path:
     """Write ``summary.json``, ``maps.npz`` and ``figures/`` into `out_dir` (each file atomically)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    for stale in STALE_OUTPUTS:  # derived from an earlier build's maps: no longer true
+        (out / stale).unlink(missing_ok=True)
 
     def write_npz(fh) -> None:
         np.savez_compressed(

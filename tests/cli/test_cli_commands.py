@@ -202,3 +202,18 @@ def test_a_failed_write_keeps_the_previous_output(tmp_path, small_log):
     assert proc.returncode == 2
     assert (out / "summary.json").read_bytes() == before
     assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_rebuilding_removes_outputs_derived_from_the_old_maps(tmp_path, small_log):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "evaluation.json").write_text("{}")
+    (out / "report.html").write_text("<html></html>")
+    assert main(["build", str(small_log), "--domain", "square-1", "-o", str(out), "--resolution", "0.05",
+                 "--no-figures"]) == 0
+    assert not (out / "evaluation.json").exists() and not (out / "report.html").exists()
+
+
+def test_an_absurd_resolution_is_refused_before_allocating(tmp_path, small_log):
+    proc = run_cli("build", str(small_log), "--domain", "square-1", "-o", str(tmp_path / "o"), "--resolution", "1e-7")
+    assert_one_line_error(proc, "resolution", "cells")

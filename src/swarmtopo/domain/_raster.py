@@ -10,7 +10,10 @@ from ..errors import DomainError
 from ..grid import Grid
 from ._model import Domain
 
-__all__ = ["OccupancyGrid", "rasterize", "domain_grid"]
+__all__ = ["OccupancyGrid", "rasterize", "domain_grid", "MAX_CELLS"]
+
+MAX_CELLS = 25_000_000
+"""Largest grid accepted (5000 x 5000 cells, about 200 MB per float64 map)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,7 +50,11 @@ def domain_grid(domain: Domain, resolution: float | None = None) -> Grid:
     if not (h > 0 and np.isfinite(h)):
         raise DomainError(f"resolution: expected a positive number of metres, got {resolution!r}")
     x0, y0 = domain.origin
-    return Grid.covering(x0, y0, domain.width, domain.height, h)
+    grid = Grid.covering(x0, y0, domain.width, domain.height, h)
+    if grid.ny * grid.nx > MAX_CELLS:
+        raise DomainError(f"resolution: {h:g} m gives a {grid.ny} x {grid.nx} grid of {domain.name!r}; "
+                          f"expected at most {MAX_CELLS:.0e} cells (choose a coarser resolution)")
+    return grid
 
 
 def rasterize(domain: Domain, resolution: float | None = None) -> OccupancyGrid:
