@@ -27,10 +27,9 @@ The sites of the exact map are the true interior obstacles ``1..N`` and the four
 the grid counts as occupied, and occupied cells connected to the grid boundary belong to the
 nearest edge among those their component touches (the rule of :mod:`swarmtopo.gvd`,
 :func:`~swarmtopo.gvd.wall_edge_labels`, whose edge ``k`` is site ``-k`` here). Every free cell
-takes the site of its nearest occupied cell (Euclidean feature transform between cell centres);
-the GVD is the set of free cells with a free 4-neighbour of another site (both sides of each
-such boundary). ``swarmtopo.gvd.reference_gvd`` (the same construction) is used instead for the
-GVD error when that module provides it (``agvd_reference`` says which was used).
+takes the site of its nearest occupied cell (Euclidean feature transform between cell centres),
+which gives the clearance and the passages; the true GVD is ``swarmtopo.gvd.reference_gvd``
+(free cells with a 4-neighbour of another nearest site).
 
 Distances are between cell centres and in metres. A clearance is the distance from a cell centre
 to the nearest occupied cell centre (the ring of cells just outside the grid included); it is 0
@@ -145,7 +144,7 @@ class Evaluation:
         Mean, 95th percentile and maximum distance from the AGVD cells to the true GVD, metres
         (NaN without AGVD cells).
     agvd_reference : str
-        Which true GVD was used: ``"swarmtopo.gvd.reference_gvd"`` or ``"edt"`` (this module's).
+        The true GVD used: ``"swarmtopo.gvd.reference_gvd"``.
     agvd_cells_in_obstacles : int
         AGVD cells that are occupied in the true map.
     agvd_min_clearance_m : float
@@ -321,7 +320,7 @@ def ground_truth(occupied: np.ndarray, grid: Grid, *, name: str = "") -> GroundT
     -------
     GroundTruth
     """
-    from .gvd import wall_edge_labels
+    from .gvd import reference_gvd, wall_edge_labels
 
     occ = _bool_array(occupied, "occupied", grid.shape)
     h = grid.resolution
@@ -340,11 +339,7 @@ def ground_truth(occupied: np.ndarray, grid: Grid, *, name: str = "") -> GroundT
     dist, (fy, fx) = ndimage.distance_transform_edt(~pad, sampling=h, return_indices=True)
     sites = site_pad[fy, fx][1:-1, 1:-1].astype(np.int32)
     clearance = np.where(occ, 0.0, dist[1:-1, 1:-1]).astype(np.float64)
-    free = ~occ
-    gvd = np.zeros_like(occ)
-    for a, b in _neighbour_pairs(free, sites):
-        gvd[a] = True
-        gvd[b] = True
+    gvd = reference_gvd(labels, grid)
     return GroundTruth(grid, occ, labels, n, sites, clearance, gvd, name)
 
 
@@ -565,24 +560,10 @@ def _passages(truth: GroundTruth, agvd_dist: np.ndarray) -> tuple[Passage, ...]:
     return tuple(out)
 
 
-def _true_gvd_for_error(truth: GroundTruth) -> tuple[np.ndarray, str]:
-    """The true GVD mask: ``swarmtopo.gvd.reference_gvd`` when available, else this module's."""
-    try:
-        from .gvd import reference_gvd  # type: ignore[attr-defined]
-    except ImportError:
-        return truth.gvd, "edt"
-    ref = reference_gvd(truth.labels.astype(np.int32), truth.grid)
-    mask = np.asarray(getattr(ref, "mask", ref))
-    if mask.shape != truth.grid.shape or mask.dtype != bool:
-        raise ParameterError(f"swarmtopo.gvd.reference_gvd returned {type(ref).__name__} of shape {mask.shape} "
-                             f"and dtype {mask.dtype}; expected a (ny, nx) boolean mask")
-    return mask, "swarmtopo.gvd.reference_gvd"
-
-
 def evaluate_map(obstacles: np.ndarray, agvd: np.ndarray, truth: GroundTruth | OccupancyGrid, *,
                  n_obstacles: int | None = None, planner: Planner | None | str = "auto",
                  log: RobotLog | None = None, n_pairs: int = DEFAULT_PAIRS,
-                 seed: int = DEFAULT_PLANNING_SEED, reference: str = "auto") -> Evaluation:
+                 seed: int = DEFAULT_PLANNING_SEED) -> Evaluation:
     """Compare a map with the ground truth on the same grid.
 
     Parameters
@@ -606,8 +587,6 @@ def evaluate_map(obstacles: np.ndarray, agvd: np.ndarray, truth: GroundTruth | O
         Number of random start/goal pairs (cell centres of true free cells).
     seed : int, optional
         Seed of the start/goal pairs.
-    reference : {"auto", "edt"}, optional
-        ``"auto"`` uses ``swarmtopo.gvd.reference_gvd`` for the true GVD when that exists.
 
     Returns
     -------
@@ -623,8 +602,6 @@ def evaluate_map(obstacles: np.ndarray, agvd: np.ndarray, truth: GroundTruth | O
     grid = truth.grid
     seg = _labels_array(obstacles, "obstacles", grid.shape)
     mask = _bool_array(agvd, "agvd", grid.shape)
-    if reference not in ("auto", "edt"):
-        raise ParameterError(f"reference: expected 'auto' or 'edt', got {reference!r}")
     if isinstance(n_pairs, bool) or not isinstance(n_pairs, (int, np.integer)) or n_pairs < 0:
         raise ParameterError(f"n_pairs: expected a non-negative integer, got {n_pairs!r}")
     n_map = int(seg.max(initial=0)) if n_obstacles is None else int(n_obstacles)
@@ -633,7 +610,7 @@ def evaluate_map(obstacles: np.ndarray, agvd: np.ndarray, truth: GroundTruth | O
     iou = _iou(truth, seg)
     mean_iou = float(np.mean(iou)) if iou else math.nan
 
-    ref_mask, ref_name = (truth.gvd, "edt") if reference == "edt" else _true_gvd_for_error(truth)
+    ref_mask = truth.gvd
     cells = int(mask.sum())
     if cells and ref_mask.any():
         to_ref = ndimage.distance_transform_edt(~ref_mask, sampling=h)[mask]
@@ -675,7 +652,7 @@ def evaluate_map(obstacles: np.ndarray, agvd: np.ndarray, truth: GroundTruth | O
         agvd_error_mean_m=err[0],
         agvd_error_p95_m=err[1],
         agvd_error_max_m=err[2],
-        agvd_reference=ref_name,
+        agvd_reference="swarmtopo.gvd.reference_gvd",
         agvd_cells_in_obstacles=in_obst,
         agvd_min_clearance_m=min_clear,
         agvd_betti=betti,

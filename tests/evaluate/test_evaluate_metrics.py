@@ -34,7 +34,7 @@ def _two_squares() -> tuple[np.ndarray, Grid]:
 def test_perfect_map_gives_iou_one_and_zero_gvd_error():
     occ, grid = _two_squares()
     truth = ground_truth(occ, grid, name="two squares")
-    ev = evaluate_map(np.clip(truth.labels, 0, None), truth.gvd, truth, reference="edt")  # planner="auto"
+    ev = evaluate_map(np.clip(truth.labels, 0, None), truth.gvd, truth)  # planner="auto"
     assert ev.true_obstacles == 2 and ev.n_obstacles == 2 and ev.count_correct
     assert ev.iou == (1.0, 1.0) and ev.mean_iou == 1.0
     assert ev.agvd_error_mean_m == 0.0 and ev.agvd_error_p95_m == 0.0 and ev.agvd_error_max_m == 0.0
@@ -145,7 +145,7 @@ def test_offset_line_has_the_offset_as_error_and_known_clearance():
     assert not truth.gvd[20:40, :9].any() and not truth.gvd[20:40, 11:].any()
     agvd = np.zeros(occ.shape, dtype=bool)
     agvd[20:40, 13] = True  # three cells right of column 10
-    ev = evaluate_map(np.zeros(occ.shape, np.int32), agvd, truth, planner=None, reference="edt")
+    ev = evaluate_map(np.zeros(occ.shape, np.int32), agvd, truth, planner=None)
     assert ev.agvd_error_mean_m == pytest.approx(3 * H)
     assert ev.agvd_error_p95_m == pytest.approx(3 * H)
     assert ev.agvd_error_max_m == pytest.approx(3 * H)
@@ -160,7 +160,7 @@ def test_agvd_cells_inside_obstacles_are_counted_and_have_zero_clearance():
     truth = ground_truth(occ, grid)
     agvd = truth.gvd.copy()
     agvd[10:13, 10] = True  # three cells inside obstacle 1
-    ev = evaluate_map(np.clip(truth.labels, 0, None), agvd, truth, planner=None, reference="edt")
+    ev = evaluate_map(np.clip(truth.labels, 0, None), agvd, truth, planner=None)
     assert ev.agvd_cells_in_obstacles == 3
     assert ev.agvd_min_clearance_m == 0.0
     assert ev.agvd_error_max_m > 0
