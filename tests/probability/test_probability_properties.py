@@ -34,7 +34,8 @@ def _ref_rect(mx, my, sx, sy, rho, x0, x1, y0, y1) -> float:
     def f(t: float) -> float:
         return math.exp(-0.5 * t * t) / math.sqrt(2.0 * math.pi) * _dphi((b0 - rho * t) / s, (b1 - rho * t) / s)
 
-    pts = [p for p in (0.0, b0 / rho if rho else 0.0, b1 / rho if rho else 0.0) if lo < p < hi]
+    kinks = (b0 / rho, b1 / rho) if abs(rho) > 1e-12 else ()  # where the inner CDF difference bends
+    pts = [p for p in (0.0, *kinks) if lo < p < hi]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", IntegrationWarning)
         return quad(f, lo, hi, epsabs=1e-15, epsrel=1e-13, limit=400, points=pts or None)[0]
