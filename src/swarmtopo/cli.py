@@ -126,6 +126,8 @@ def _add_build_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--rescale", choices=("quantile", "max"), default=d.rescale,
                    help=f"score rescaling: robust quantile or the paper's max (default {d.rescale})")
     g.add_argument("--quantile", type=float, default=d.quantile, help=f"quantile for --rescale quantile (default {d.quantile})")
+    g.add_argument("--no-truncate", action="store_true",
+                   help="use the paper's plain cell integrals instead of Gaussians conditioned on the domain")
     g.add_argument("--gvd-method", choices=("euclidean", "literal"), default=d.gvd_method,
                    help="corrected wave propagation or the paper's Algorithm 1 taken literally")
     g.add_argument("--ph-backend", choices=("cripser", "gudhi"), default=d.ph_backend, help="cubical-complex library")
@@ -136,6 +138,7 @@ def _build_params(args: argparse.Namespace):
     from .pipeline import BuildParams
 
     return BuildParams(resolution=args.resolution, rescale=args.rescale, quantile=args.quantile,
+                       truncate=not args.no_truncate,
                        gvd_method=args.gvd_method, ph_backend=args.ph_backend)
 
 

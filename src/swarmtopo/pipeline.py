@@ -60,6 +60,10 @@ class BuildParams:
         Upper end of the rescaled score; ``ln 10`` makes ``p_free`` span ``[0, 0.9]``.
     support_sigmas : float
         Each Gaussian is integrated over the cells within this many standard deviations.
+    truncate : bool
+        Condition each Gaussian on the robot being inside the known domain (default), so the
+        mass an estimate near a wall puts outside is not lost; False gives the paper's plain
+        cell integrals.
     delta_min, delta_max : float
         The filtration range (the paper's 0.1 to 0.9).
     gvd_method : {"euclidean", "literal"}
@@ -73,6 +77,7 @@ class BuildParams:
     quantile: float = 0.95
     C: float = math.log(10.0)
     support_sigmas: float = 6.0
+    truncate: bool = True
     delta_min: float = 0.1
     delta_max: float = 0.9
     gvd_method: str = "euclidean"
@@ -87,6 +92,8 @@ class BuildParams:
             raise ParameterError(f"{name}: expected a number, got {v!r}")
         if self.resolution is not None and not (self.resolution > 0 and math.isfinite(self.resolution)):
             raise ParameterError(f"resolution: expected a positive number of metres, got {self.resolution!r}")
+        if not isinstance(self.truncate, bool):
+            raise ParameterError(f"truncate: expected true or false, got {self.truncate!r}")
         if self.rescale not in ("quantile", "max"):
             raise ParameterError(f"rescale: expected 'quantile' or 'max', got {self.rescale!r}")
         if not 0 < self.quantile <= 1:
@@ -190,7 +197,8 @@ def build_map(log: RobotLog, domain: Domain, params: BuildParams = BuildParams()
     t0 = time.perf_counter()
     _stage(progress, "probability map", 0, 4)
     pmap = probability_map(log.mean, log.cov, grid, rescale=params.rescale, C=params.C,
-                           quantile=params.quantile, support_sigmas=params.support_sigmas)
+                           quantile=params.quantile, support_sigmas=params.support_sigmas,
+                           truncate=params.truncate)
     timings["probability_map"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     _stage(progress, "persistent homology", 1, 4)

@@ -444,9 +444,25 @@ def _single_block(mx, my, sx, sy, rho, xe, ye, ix0, ix1, iy0, iy1):
     return blk
 
 
+@njit(cache=True)
+def _grid_mass(mx, my, sx, sy, rho, xe, ye, out):
+    """Mass of each Gaussian inside the whole grid rectangle (exact, like a cell)."""
+    box_x = np.array([xe[0], xe[-1]])
+    box_y = np.array([ye[0], ye[-1]])
+    for k in range(mx.shape[0]):
+        out[k] = _single_block(mx[k], my[k], sx[k], sy[k], rho[k], box_x, box_y, 0, 0, 0, 0)[0, 0]
+
+
+MIN_MASS = 1e-9
+"""Truncated Gaussians with less mass than this inside the grid are skipped (no information)."""
+
+
 @njit(parallel=True, cache=True)
-def _score_kernel(mx, my, sx, sy, rho, boxes, xe, ye, score, band_rows, nslots):
+def _score_kernel(mx, my, sx, sy, rho, weight, boxes, xe, ye, score, band_rows, nslots):
     """Add the Eq. 2 terms of all samples to ``score`` (in place), in sample order per cell.
+
+    Each cell probability is multiplied by the sample's ``weight`` (1, or the inverse of its mass
+    inside the grid for truncated Gaussians; 0 skips the sample).
 
     Work is split into bands of ``band_rows`` grid rows, dealt round-robin to ``nslots`` slots;
     a band owns its rows, so the result does not depend on the number of slots or threads.
@@ -474,6 +490,8 @@ def _score_kernel(mx, my, sx, sy, rho, boxes, xe, ye, score, band_rows, nslots):
             r0 = b * band_rows
             r1 = min(ny, r0 + band_rows) - 1
             for k in range(K):
+                if weight[k] == 0.0:
+                    continue
                 iy0 = max(boxes[k, 0], r0)
                 iy1 = min(boxes[k, 1], r1)
                 if iy0 > iy1:
@@ -486,7 +504,7 @@ def _score_kernel(mx, my, sx, sy, rho, boxes, xe, ye, score, band_rows, nslots):
                 )
                 for i in range(iy1 - iy0 + 1):
                     for j in range(ix1 - ix0 + 1):
-                        p = blk[i, j]
+                        p = blk[i, j] * weight[k]
                         if p > 0.0:
                             if p > P_CAP:
                                 p = P_CAP
@@ -689,6 +707,7 @@ def occupancy_score(
     grid: Grid,
     *,
     support_sigmas: float = 6.0,
+    truncate: bool = True,
     progress: Callable[[int], object] | None = None,
 ) -> np.ndarray:
     """Raw Eq. 2 score ``s_i = sum_k -log1p(-min(p_ik, P_CAP))`` over all Gaussian records.
@@ -704,6 +723,13 @@ def occupancy_score(
     support_sigmas : float, keyword-only
         Each Gaussian only touches cells within this many marginal standard deviations of its
         mean (default 6, leaving out at most ``4 Phi(-6) ~ 3.9e-9`` of its mass).
+    truncate : bool, keyword-only
+        If True (default), each Gaussian is conditioned on the robot being inside the mapped
+        region: ``p_ik`` is its integral over the cell divided by its integral over the whole
+        grid (the known domain box, rounded up to whole cells). Without it, the mass an estimate
+        near a wall puts outside the domain is lost, and the free space along the walls looks
+        less visited than it is. Records with less than :data:`MIN_MASS` inside are skipped.
+        False gives the paper's plain cell integrals.
     progress : callable, optional, keyword-only
         Called as ``progress(n_done)`` after each batch of samples.
 
@@ -730,10 +756,16 @@ def occupancy_score(
     ye = np.ascontiguousarray(grid.y_edges)
     boxes = np.empty((K, 4), dtype=np.int64)
     _support_boxes(mx, my, sx, sy, xe, ye, S, boxes)
+    weight = np.ones(K)
+    if truncate:
+        mass = np.empty(K)
+        _grid_mass(mx, my, sx, sy, rho, xe, ye, mass)
+        weight = np.where(mass >= MIN_MASS, 1.0 / np.maximum(mass, MIN_MASS), 0.0)
     nslots = max(1, int(numba.get_num_threads()))
     for start in range(0, K, _BATCH):
         sl = slice(start, min(K, start + _BATCH))
-        _score_kernel(mx[sl], my[sl], sx[sl], sy[sl], rho[sl], boxes[sl], xe, ye, score, _BAND_ROWS, nslots)
+        _score_kernel(mx[sl], my[sl], sx[sl], sy[sl], rho[sl], weight[sl], boxes[sl], xe, ye, score, _BAND_ROWS,
+                      nslots)
         if progress is not None:
             progress(sl.stop)
     return score
@@ -805,6 +837,7 @@ def probability_map(
     C: float = math.log(10.0),
     quantile: float = 0.95,
     support_sigmas: float = 6.0,
+    truncate: bool = True,
     progress: Callable[[int], object] | None = None,
 ) -> ProbabilityMap:
     """Free-space probability map from Gaussian position records (Section IV-A1, Eq. 2).
@@ -825,6 +858,9 @@ def probability_map(
         Quantile for ``rescale="quantile"`` (default 0.95).
     support_sigmas : float, keyword-only
         Support half-width in marginal standard deviations (default 6).
+    truncate : bool, keyword-only
+        Condition each Gaussian on lying inside the grid (default True); see
+        :func:`occupancy_score`.
     progress : callable, optional, keyword-only
         ``progress(n_done)`` is called after each batch of samples.
 
@@ -835,7 +871,7 @@ def probability_map(
     """
     if rescale not in RESCALE_METHODS:
         raise ParameterError(f"rescale must be one of {RESCALE_METHODS}, got {rescale!r}")
-    score = occupancy_score(means, covs, grid, support_sigmas=support_sigmas, progress=progress)
+    score = occupancy_score(means, covs, grid, support_sigmas=support_sigmas, truncate=truncate, progress=progress)
     p_free, scale = rescale_score(score, method=rescale, C=C, quantile=quantile)
     score.flags.writeable = False
     p_free.flags.writeable = False

@@ -34,6 +34,11 @@ from swarmtopo.probability import (
     rescale_score,
 )
 
+
+def plain_score(*args, **kwargs):
+    """Eq. 2 with the paper's plain cell integrals (no truncation to the grid)."""
+    return occupancy_score(*args, truncate=False, **kwargs)
+
 H = 0.01
 GRID = Grid(H, (0.0, 0.0), (200, 200))  # 2 m x 2 m at 1 cm
 
@@ -230,7 +235,7 @@ def test_support_clipped_and_missing_grid():
 def test_only_support_cells_are_touched():
     m = np.array([[0.7, 1.3]])
     c = cov_of(0.02, 0.01, -0.6)[None]
-    s = occupancy_score(m, c, GRID)
+    s = plain_score(m, c, GRID)
     iy0, ix0, blk = cell_probabilities(m[0], c[0], GRID)
     outside = np.ones(GRID.shape, bool)
     outside[iy0 : iy0 + blk.shape[0], ix0 : ix0 + blk.shape[1]] = False
@@ -339,9 +344,9 @@ def test_score_equals_direct_sum_small_case():
             for ix in range(grid.nx):
                 p = ref_rect(mx, my, sx, sy, rho, xe[ix], xe[ix + 1], ye[iy], ye[iy + 1])
                 ref[iy, ix] += math.log(1.0 / (1.0 - p))
-    got = occupancy_score(means, covs, grid, support_sigmas=12.0)
+    got = plain_score(means, covs, grid, support_sigmas=12.0)
     np.testing.assert_allclose(got, ref, rtol=1e-11, atol=1e-13)
-    got6 = occupancy_score(means, covs, grid)  # default 6-sigma support
+    got6 = plain_score(means, covs, grid)  # default 6-sigma support
     np.testing.assert_allclose(got6, ref, rtol=0, atol=len(means) * 4 * norm.sf(6.0) * 1.01)
 
 
@@ -354,12 +359,12 @@ def test_score_stable_for_p_near_one():
         q = 2.0 * norm.sf(a)
         one_minus_p = 2.0 * q - q * q
         ref = -math.log(one_minus_p)
-        got = occupancy_score(np.array([[cx, cy]]), np.diag([s * s, s * s])[None], GRID)
+        got = plain_score(np.array([[cx, cy]]), np.diag([s * s, s * s])[None], GRID)
         assert got[80, 120] == pytest.approx(ref, rel=1e-6)
         assert np.isfinite(got).all()
     # 1 - p below 1e-12 is capped
     s = 0.5 * h / 9.0
-    got = occupancy_score(np.array([[cx, cy]] * 3), np.stack([np.diag([s * s, s * s])] * 3), GRID)
+    got = plain_score(np.array([[cx, cy]] * 3), np.stack([np.diag([s * s, s * s])] * 3), GRID)
     assert got[80, 120] == pytest.approx(-3 * math.log1p(-P_CAP), rel=1e-14)
 
 
@@ -375,9 +380,9 @@ def test_occupancy_matches_independent_naive_baseline():
     covs[3] = np.zeros((2, 2))
     covs[4] = cov_of(0.05, 0.03, 1.0)
     ref = naive_score(means, covs, grid)
-    got = occupancy_score(means, covs, grid, support_sigmas=12.0)
+    got = plain_score(means, covs, grid, support_sigmas=12.0)
     np.testing.assert_allclose(got, ref, rtol=1e-10, atol=1e-13)
-    got6 = occupancy_score(means, covs, grid)
+    got6 = plain_score(means, covs, grid)
     assert np.abs(got6 - ref).max() <= K * 4 * norm.sf(6.0)
 
 
@@ -564,3 +569,35 @@ def test_bad_options():
         occupancy_score(np.array([["a", "b"]]), c[:1], GRID)
     with pytest.raises(TypeError):
         occupancy_score(m, c, GRID, 6.0)  # options are keyword-only
+
+
+# --------------------------------------------------------------------------- truncation to the grid
+
+
+def _quad_mass(mx, my, sx, sy, x0, x1, y0, y1):
+    """Independent mass of an axis-aligned (rho = 0) Gaussian in a rectangle: scipy norm CDFs."""
+    return (norm.cdf(x1, mx, sx) - norm.cdf(x0, mx, sx)) * (norm.cdf(y1, my, sy) - norm.cdf(y0, my, sy))
+
+
+def test_truncated_score_conditions_each_gaussian_on_the_grid():
+    grid = Grid(0.05, (0.0, 0.0), (20, 20))  # [0, 1] x [0, 1]
+    mx, my, sx, sy = 0.02, 0.5, 0.06, 0.08  # near the west wall: much of the mass is outside
+    got = occupancy_score(np.array([[mx, my]]), np.diag([sx**2, sy**2])[None], grid)
+    mass = _quad_mass(mx, my, sx, sy, 0.0, 1.0, 0.0, 1.0)
+    assert 0.5 < mass < 0.7
+    xe, ye = grid.x_edges, grid.y_edges
+    for iy, ix in [(10, 0), (10, 1), (8, 2), (12, 0)]:
+        p = _quad_mass(mx, my, sx, sy, xe[ix], xe[ix + 1], ye[iy], ye[iy + 1]) / mass
+        assert got[iy, ix] == pytest.approx(-math.log1p(-p), abs=1e-12)
+    # the conditioned cell probabilities sum to one over the grid
+    p_cells = -np.expm1(-got)
+    assert p_cells.sum() == pytest.approx(1.0, abs=1e-8)
+
+
+def test_truncation_is_the_identity_far_from_the_walls_and_skips_lost_records():
+    grid = Grid(0.05, (0.0, 0.0), (20, 20))
+    means = np.array([[0.5, 0.5], [5.0, 5.0]])  # the second is far outside the grid
+    covs = np.stack([np.diag([0.01**2, 0.02**2])] * 2)
+    a = occupancy_score(means, covs, grid)
+    b = occupancy_score(means[:1], covs[:1], grid, truncate=False)
+    np.testing.assert_allclose(a, b, rtol=1e-12, atol=0)

@@ -72,7 +72,7 @@ def test_block_is_a_probability_and_matches_quadrature(g, pick):
 def test_score_is_sum_of_per_sample_terms(gs):
     means = np.array([[g[0], g[1]] for g in gs])
     covs = np.array([[[g[2] ** 2, g[4] * g[2] * g[3]], [g[4] * g[2] * g[3], g[3] ** 2]] for g in gs])
-    total = occupancy_score(means, covs, GRID)
+    total = occupancy_score(means, covs, GRID, truncate=False)
     ref = np.zeros(GRID.shape)
     for k in range(len(gs)):
         iy0, ix0, blk = cell_probabilities(means[k], covs[k], GRID)
