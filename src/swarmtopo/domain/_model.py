@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import shapely
@@ -116,20 +117,27 @@ class Polygon:
     vertices: tuple[tuple[float, float], ...]
     kind: str = field(default="polygon", init=False)
 
-    @property
+    @cached_property
     def geometry(self) -> BaseGeometry:
-        return ShapelyPolygon(self.vertices)
+        """The shapely polygon (prepared for repeated queries), built once."""
+        geom = ShapelyPolygon(self.vertices)
+        shapely.prepare(geom)
+        return geom
 
     def contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        geom = self.geometry
-        shapely.prepare(geom)
-        return shapely.intersects_xy(geom, x, y)
+        return shapely.intersects_xy(self.geometry, x, y)
 
     def hits(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Exact test of segments ``a[i] -> b[i]`` against the closed polygon (shapely)."""
         geom = self.geometry
-        shapely.prepare(geom)
-        return shapely.intersects(geom, shapely.linestrings(np.stack([a, b], axis=1)))
+        xmin, ymin, xmax, ymax = geom.bounds
+        lo = np.minimum(a, b)
+        hi = np.maximum(a, b)
+        near = (hi[:, 0] >= xmin) & (lo[:, 0] <= xmax) & (hi[:, 1] >= ymin) & (lo[:, 1] <= ymax)
+        out = np.zeros(len(a), dtype=bool)
+        if near.any():
+            out[near] = shapely.intersects(geom, shapely.linestrings(np.stack([a[near], b[near]], axis=1)))
+        return out
 
     def to_dict(self) -> dict:
         return {"polygon": [list(v) for v in self.vertices]}
