@@ -17,30 +17,10 @@ from scipy import ndimage
 from swarmtopo.grid import Grid
 from swarmtopo.gvd import betti_numbers, gvd_error, reference_gvd, wave_propagation
 
-CROSS = ndimage.generate_binary_structure(2, 1)
-SQUARE = ndimage.generate_binary_structure(2, 2)
+from _gvd_helpers import CROSS, SQUARE, segment  # beside this file (pytest puts tests/gvd on sys.path)
 
 
 # --------------------------------------------------------------------------- helpers
-
-
-def segment(occupied: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Test-side segmentation: 4-components; those touching the border are -1, others 1..N_O."""
-    occ = np.asarray(occupied, dtype=bool)
-    comp, n = ndimage.label(occ, structure=CROSS)
-    on_edge = set(np.concatenate([comp[0], comp[-1], comp[:, 0], comp[:, -1]]).tolist()) - {0}
-    relabel = np.zeros(n + 1, dtype=np.int32)
-    k = 0
-    for c in range(1, n + 1):
-        if c in on_edge:
-            relabel[c] = -1
-        else:
-            k += 1
-            relabel[c] = k
-    obstacles = relabel[comp]
-    inner = ndimage.binary_erosion(occ, structure=CROSS, border_value=0)
-    boundary = np.where(occ & ~inner, obstacles, 0).astype(np.int32)
-    return obstacles, boundary
 
 
 def disc(shape, cy, cx, r):
