@@ -26,3 +26,16 @@ def segment(occupied: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     inner = ndimage.binary_erosion(occ, structure=CROSS, border_value=0)
     boundary = np.where(occ & ~inner, obstacles, 0).astype(np.int32)
     return obstacles, boundary
+
+
+def disc(shape, cy, cx, r):
+    """Cells whose centre lies in the disc of radius `r` (cells) around (cy, cx)."""
+    y, x = np.mgrid[0 : shape[0], 0 : shape[1]]
+    return (y + 0.5 - cy) ** 2 + (x + 0.5 - cx) ** 2 <= r * r
+
+
+def rect(shape, y0, y1, x0, x1):
+    """The cells ``[y0:y1, x0:x1]``."""
+    m = np.zeros(shape, dtype=bool)
+    m[y0:y1, x0:x1] = True
+    return m

@@ -17,21 +17,10 @@ from scipy import ndimage
 from swarmtopo.grid import Grid
 from swarmtopo.gvd import betti_numbers, gvd_error, reference_gvd, wave_propagation
 
-from _gvd_helpers import CROSS, SQUARE, segment  # beside this file (pytest puts tests/gvd on sys.path)
+from _gvd_helpers import CROSS, SQUARE, disc, rect, segment  # beside this file (pytest puts tests/gvd on sys.path)
 
 
 # --------------------------------------------------------------------------- helpers
-
-
-def disc(shape, cy, cx, r):
-    y, x = np.mgrid[0 : shape[0], 0 : shape[1]]
-    return (y + 0.5 - cy) ** 2 + (x + 0.5 - cx) ** 2 <= r * r
-
-
-def rect(shape, y0, y1, x0, x1):
-    m = np.zeros(shape, dtype=bool)
-    m[y0:y1, x0:x1] = True
-    return m
 
 
 def holes_with_obstacles(mask: np.ndarray, obstacles: np.ndarray) -> list[set[int]]:

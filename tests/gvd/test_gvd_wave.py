@@ -17,18 +17,7 @@ from swarmtopo.errors import ParameterError
 from swarmtopo.grid import Grid
 from swarmtopo.gvd import AGVD, betti_numbers, gvd_error, reference_gvd, wave_propagation
 
-from _gvd_helpers import CROSS, SQUARE, segment  # beside this file (pytest puts tests/gvd on sys.path)
-
-
-def disc(shape, cy, cx, r):
-    y, x = np.mgrid[0 : shape[0], 0 : shape[1]]
-    return (y + 0.5 - cy) ** 2 + (x + 0.5 - cx) ** 2 <= r * r
-
-
-def rect(shape, y0, y1, x0, x1):
-    m = np.zeros(shape, dtype=bool)
-    m[y0:y1, x0:x1] = True
-    return m
+from _gvd_helpers import CROSS, SQUARE, disc, rect, segment  # beside this file (pytest puts tests/gvd on sys.path)
 
 
 def pillars():

@@ -23,6 +23,7 @@ from scipy.stats import multivariate_normal, norm
 
 from swarmtopo.errors import ParameterError
 from swarmtopo.grid import Grid
+from _probability_reference import dphi as _dphi, ref_rect  # beside this file
 from swarmtopo.probability import (
     P_CAP,
     ProbabilityMap,
@@ -48,35 +49,8 @@ GRID = Grid(H, (0.0, 0.0), (200, 200))  # 2 m x 2 m at 1 cm
 # ------------------------------------------------------------------------------------------
 
 
-def _dphi(lo: float, hi: float) -> float:
-    """Phi(hi) - Phi(lo), differenced in the accurate tail."""
-    if lo >= 0.0:
-        return float(ndtr(-lo) - ndtr(-hi))
-    return float(ndtr(hi) - ndtr(lo))
-
-
 def cov_of(sx: float, sy: float, rho: float) -> np.ndarray:
     return np.array([[sx * sx, rho * sx * sy], [rho * sx * sy, sy * sy]])
-
-
-def ref_rect(mx, my, sx, sy, rho, x0, x1, y0, y1) -> float:
-    """P(x0 <= X < x1, y0 <= Y < y1) by 1-D adaptive quadrature of the conditional form."""
-    a0, a1 = (x0 - mx) / sx, (x1 - mx) / sx
-    b0, b1 = (y0 - my) / sy, (y1 - my) / sy
-    if rho == 0.0:
-        return _dphi(a0, a1) * _dphi(b0, b1)
-    s = math.sqrt((1.0 - rho) * (1.0 + rho))
-    lo, hi = max(a0, -40.0), min(a1, 40.0)
-    if lo >= hi:
-        return 0.0
-
-    def f(t: float) -> float:
-        return math.exp(-0.5 * t * t) / math.sqrt(2.0 * math.pi) * _dphi((b0 - rho * t) / s, (b1 - rho * t) / s)
-
-    pts = [p for p in (0.0, b0 / rho, b1 / rho) if lo < p < hi]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", IntegrationWarning)
-        return quad(f, lo, hi, epsabs=1e-15, epsrel=1e-13, limit=400, points=pts or None)[0]
 
 
 def ref_cdf(u: float, v: float, rho: float) -> float:

@@ -2,43 +2,15 @@
 
 from __future__ import annotations
 
-import math
-import warnings
-
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.integrate import IntegrationWarning, quad
-from scipy.special import ndtr
 
+from _probability_reference import ref_rect  # beside this file
 from swarmtopo.grid import Grid
 from swarmtopo.probability import cell_probabilities, occupancy_score
 
 GRID = Grid(0.01, (-0.3, 0.2), (60, 70))  # x in [-0.3, 0.4), y in [0.2, 0.8)
-
-
-def _dphi(lo: float, hi: float) -> float:
-    if lo >= 0.0:
-        return float(ndtr(-lo) - ndtr(-hi))
-    return float(ndtr(hi) - ndtr(lo))
-
-
-def _ref_rect(mx, my, sx, sy, rho, x0, x1, y0, y1) -> float:
-    a0, a1 = (x0 - mx) / sx, (x1 - mx) / sx
-    b0, b1 = (y0 - my) / sy, (y1 - my) / sy
-    s = math.sqrt((1.0 - rho) * (1.0 + rho))
-    lo, hi = max(a0, -40.0), min(a1, 40.0)
-    if lo >= hi:
-        return 0.0
-
-    def f(t: float) -> float:
-        return math.exp(-0.5 * t * t) / math.sqrt(2.0 * math.pi) * _dphi((b0 - rho * t) / s, (b1 - rho * t) / s)
-
-    kinks = (b0 / rho, b1 / rho) if abs(rho) > 1e-12 else ()  # where the inner CDF difference bends
-    pts = [p for p in (0.0, *kinks) if lo < p < hi]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", IntegrationWarning)
-        return quad(f, lo, hi, epsabs=1e-15, epsrel=1e-13, limit=400, points=pts or None)[0]
 
 
 gaussians = st.tuples(
@@ -63,7 +35,7 @@ def test_block_is_a_probability_and_matches_quadrature(g, pick):
     for ii, jj in {(i, j), np.unravel_index(int(np.argmax(blk)), blk.shape)}:
         iy, ix = iy0 + ii, ix0 + jj
         xe, ye = GRID.x_edges, GRID.y_edges
-        ref = _ref_rect(mx, my, sx, sy, rho, xe[ix], xe[ix + 1], ye[iy], ye[iy + 1])
+        ref = ref_rect(mx, my, sx, sy, rho, xe[ix], xe[ix + 1], ye[iy], ye[iy + 1])
         assert abs(blk[ii, jj] - ref) <= 1e-13
 
 
