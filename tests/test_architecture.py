@@ -17,7 +17,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "swarmtopo"
 #: Layers, lowest first. A module may import from its own layer and the layers before it.
 LAYERS: list[tuple[str, ...]] = [
     ("errors",),
-    ("_version", "_validate", "grid", "_io", "_digital", "outputs"),
+    ("_version", "_validate", "_gate", "grid", "_io", "_digital", "outputs"),
     ("domain",),
     ("logs",),
     ("swarm",),
@@ -29,9 +29,10 @@ LAYERS: list[tuple[str, ...]] = [
     ("topomap",),
     ("plot",),
     ("pipeline",),
-    ("evaluate",),
+    ("evaluate", "export"),
     ("report",),
     ("experiment",),
+    ("server",),
     ("cli", "__main__"),
 ]
 MAX_MODULE_LINES = 450

@@ -1,11 +1,10 @@
-"""The builds end to end (:func:`build_map`, :func:`build_from_occupancy`) and the output folder (:func:`write_outputs`)."""
+"""The builds end to end: :func:`build_map` (from a robot log) and :func:`build_from_occupancy`."""
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -14,11 +13,8 @@ from ..domain import Domain, OccupancyGrid, domain_grid, rasterize
 from ..grid import Grid
 from ..gvd import wave_propagation
 from ..logs import RobotLog
-from ..outputs import FIGURES, STALE_OUTPUTS, write_maps, write_summary
-from ..plot import write_build_figures
 from ..segmentation import segment_obstacles, segment_occupancy
 from ..topology import persistent_homology
-from ..topomap import write_topomap
 from ._evidence import (
     evidence_assessment,
     evidence_bootstrap,
@@ -33,7 +29,7 @@ from ._evidence import (
 from ._params import BuildParams
 from ._result import MapResult
 
-__all__ = ["Progress", "build_from_occupancy", "build_map", "occupancy_for", "write_outputs"]
+__all__ = ["Progress", "build_from_occupancy", "build_map", "occupancy_for"]
 
 Progress = Callable[[str, int, int], None]
 
@@ -153,32 +149,3 @@ def build_from_occupancy(occupancy: OccupancyGrid, params: BuildParams | None = 
 def occupancy_for(domain: Domain, resolution: float | None) -> OccupancyGrid:
     """The exact occupancy grid of `domain` (its own pixels for a map_server map by default)."""
     return rasterize(domain, resolution)
-
-
-def write_outputs(result: MapResult, out_dir: str | Path, *, figures: bool = True) -> Path:
-    """Write ``maps.npz``, ``topomap.*``, ``figures/`` and ``summary.json`` into `out_dir`.
-
-    Each file is written atomically; ``evaluation.json`` and ``report.html`` of an earlier build
-    (derived from its maps) are removed first.
-    """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    for stale in STALE_OUTPUTS:  # derived from an earlier build's maps: no longer true
-        (out / stale).unlink(missing_ok=True)
-    seg = result.segmentation
-    write_maps(out, {
-        "p_free": result.p_free.astype(np.float64),
-        "obstacles": seg.labels.astype(np.int32),
-        "agvd": result.agvd.mask.astype(bool),
-        "boundary": seg.boundary.astype(np.int32),
-        "distance": result.agvd.distance.astype(np.float64),
-        "sites": result.agvd.labels.astype(np.int32),
-        "coverage": (np.ones(result.p_free.shape) if result.coverage is None else result.coverage).astype(np.float64),
-        "state": (seg.state if result.state is None else result.state).astype(np.int8),
-    })
-    # topomap.graphml, topomap.json, topomap.geojson; clearances lowered by sigma_eff (lower bounds)
-    write_topomap(result, out, clearance_margin_m=result.clearance_margin_m)
-    if figures:
-        write_build_figures(result, out / FIGURES)
-    write_summary(out, result.summary())
-    return out

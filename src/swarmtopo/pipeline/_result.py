@@ -184,6 +184,9 @@ class MapResult:
     clearance_margin_m : float
         Subtracted from the roadmap's edge clearances so that they are lower bounds (the
         positional uncertainty ``sigma_eff`` of an evidence build; 0 otherwise).
+    warnings : tuple of str
+        One line each: what about the input makes the map less trustworthy (``summary.json``
+        ``warnings``).
     """
 
     grid: Grid
@@ -201,6 +204,7 @@ class MapResult:
     state: np.ndarray | None = None
     assessment: Assessment | None = None
     clearance_margin_m: float = 0.0
+    warnings: tuple[str, ...] = ()
 
     @property
     def n_obstacles(self) -> int:
@@ -224,5 +228,6 @@ class MapResult:
             "parameters": self.params.flat(),
             "timings_s": {k: round(v, 6) for k, v in self.timings.items()},
             "domain": None if self.domain is None else self.domain.to_dict(),
+            "warnings": list(self.warnings),
             **self.extra,
         }
