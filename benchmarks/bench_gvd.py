@@ -8,6 +8,13 @@ stage (wave, marking, hole filling, thinning, connection and checks) for both me
 
 Run ``PYTHONPATH=tests python benchmarks/bench_gvd.py`` (``--quick`` for 200^2 only,
 ``--no-python`` to skip the baseline). The functions are reusable from ``benchmarks/bench_pipeline.py``.
+
+``--peers`` (issue 10's targets) times the whole stage, both roadmaps, against peers timed in the
+same run on maps of ten rectangular obstacles and a wall-attached strip, 1000^2 and 2000^2 cells
+(``--large`` adds 4000^2, ``--quick`` gives 500^2 and 1000^2): scipy's
+``distance_transform_edt(return_indices=True)`` (the baseline of every ratio), and skimage's
+``medial_axis`` and ``skeletonize`` and the ``edt`` package when they are installed (they are not
+dependencies of swarmtopo). Best of three runs each.
 """
 
 from __future__ import annotations
@@ -107,11 +114,84 @@ def format_row(row: dict[str, Any]) -> str:
     ])
 
 
+def peer_map(n: int, seed: int = 0) -> np.ndarray:
+    """(n, n) bool occupancy: ten random rectangles and a strip along the west wall."""
+    rng = np.random.default_rng(seed)
+    occ = np.zeros((n, n), dtype=bool)
+    for _ in range(10):
+        cy, cx = rng.integers(n // 10, n - n // 10, 2)
+        r = int(rng.integers(n // 40, n // 15))
+        occ[cy - r:cy + r, cx - r:cx + r // 2] = True
+    occ[:, : max(1, n // 50)] = True
+    return occ
+
+
+def _peers(free: np.ndarray) -> dict[str, Callable[[], Any]]:
+    """The peer calls that are installed, by name."""
+    from scipy import ndimage
+
+    out: dict[str, Callable[[], Any]] = {
+        "scipy_edt_indices": lambda: ndimage.distance_transform_edt(free, return_indices=True)}
+    try:
+        from skimage.morphology import medial_axis, skeletonize  # optional peer, not a dependency
+    except ImportError:
+        pass
+    else:
+        out["skimage_medial_axis"] = lambda: medial_axis(free)
+        out["skimage_skeletonize"] = lambda: skeletonize(free)
+    try:
+        import edt  # optional peer, not a dependency
+    except ImportError:
+        pass
+    else:
+        out["edt"] = lambda: edt.edt(free)
+    return out
+
+
+def bench_peers(n: int, *, repeat: int = 3) -> dict[str, Any]:
+    """Seconds of both roadmaps' whole stage and of the installed peers on :func:`peer_map`."""
+    occ = peer_map(n)
+    labels, boundary = _segment(occ)
+    grid = Grid(0.05, (0.0, 0.0), occ.shape)
+    free = np.pad(~occ, 1, constant_values=False)
+    small = _segment(peer_map(64))
+    for roadmap in ("corridors", "gvd"):  # compile / load the caches outside the timing
+        gvd.wave_propagation(*small, Grid(0.05, (0.0, 0.0), (64, 64)), roadmap=roadmap)
+    row: dict[str, Any] = {"n": n}
+    for name, fn in _peers(free).items():
+        row[name] = time_call_cpu(fn, repeat=repeat)[0]
+    for roadmap in ("corridors", "gvd"):
+        t, _, agvd = time_call_cpu(lambda r=roadmap: gvd.wave_propagation(labels, boundary, grid, roadmap=r),
+                                   repeat=repeat)
+        row[roadmap] = t
+        row[roadmap + "_betti"] = gvd.betti_numbers(agvd.mask)
+    return row
+
+
+def print_peers(sizes: list[int]) -> None:
+    """The peer table: seconds and ratios to scipy's EDT with indices, measured in the same run."""
+    print(f"{'cells':>10} {'EDT+idx s':>9} {'corridors s':>11} {'/EDT':>5} {'gvd s':>7} {'/EDT':>5}  others (s, /EDT)")
+    for n in sizes:
+        row = bench_peers(n)
+        base = row["scipy_edt_indices"]
+        others = [f"{k} {row[k]:.3f} ({row[k] / base:.2f}x)" for k in
+                  ("skimage_medial_axis", "skimage_skeletonize", "edt") if k in row] or ["(skimage, edt not installed)"]
+        print(f"{str(n) + '^2':>10} {base:9.3f} {row['corridors']:11.3f} {row['corridors'] / base:5.2f} "
+              f"{row['gvd']:7.3f} {row['gvd'] / base:5.2f}  {'; '.join(others)}", flush=True)
+    print("corridors = wave_propagation(roadmap='corridors'), gvd = the paper's GVD (roadmap='gvd'); "
+          "EDT+idx = scipy distance_transform_edt(return_indices=True) on the same padded map; best of 3")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="200^2 only")
+    ap.add_argument("--quick", action="store_true", help="200^2 only (with --peers: 500^2 and 1000^2)")
     ap.add_argument("--no-python", action="store_true", help="skip the plain-Python baseline")
+    ap.add_argument("--peers", action="store_true", help="the stage against scipy's EDT and other peers")
+    ap.add_argument("--large", action="store_true", help="with --peers: add 4000^2")
     args = ap.parse_args(argv)
+    if args.peers:
+        print_peers([500, 1000] if args.quick else [1000, 2000] + ([4000] if args.large else []))
+        return 0
     sizes = [(200, True), (1000, True), (2000, False)]  # (side, run the Python baseline)
     if args.quick:
         sizes = sizes[:1]

@@ -166,9 +166,15 @@ def test_layers_import_only_downwards():
     assert not bad, "\n".join(bad)
 
 
+#: The one exception: the command line imports the stages inside each subcommand's runner, so that
+#: building the parser (``swarmtopo --help``) loads no numba, scipy or matplotlib (issue 10).
+LAZY_PACKAGE_IMPORTS = ("swarmtopo.cli",)
+
+
 def test_no_package_import_inside_functions():
     bad = [f"{path.relative_to(SRC.parent)}:{line} imports {target} inside a function"
-           for m, path in MODULES.items() for target, line, inner in _imports(m, path) if inner]
+           for m, path in MODULES.items() for target, line, inner in _imports(m, path)
+           if inner and not m.startswith(LAZY_PACKAGE_IMPORTS)]
     assert not bad, "\n".join(bad)
 
 

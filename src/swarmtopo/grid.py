@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from ._gate import check_cells
+from ._validate import _short_repr, check_int, check_number
 from .errors import ParameterError
 
 __all__ = ["Grid", "n_cells"]
@@ -77,6 +79,7 @@ class Grid:
             raise ParameterError(f"grid shape must be two positive ints (ny, nx), got {self.shape!r}")
         object.__setattr__(self, "origin", (float(self.origin[0]), float(self.origin[1])))
         object.__setattr__(self, "shape", (int(self.shape[0]), int(self.shape[1])))
+        check_cells(self.shape, what="grid")
 
     @classmethod
     def covering(cls, x0: float, y0: float, width: float, height: float, resolution: float) -> Grid:
@@ -162,4 +165,22 @@ class Grid:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Grid:
-        return cls(float(d["resolution"]), tuple(d["origin"]), tuple(d["shape"]))
+        """The grid of :meth:`to_dict`'s form (``summary.json`` ``grid``).
+
+        Raises
+        ------
+        ParameterError
+            For a missing field, a non-finite or non-positive resolution, an origin that is not
+            two finite numbers, a shape that is not two positive integers, or a shape over the
+            cell budget (``--max-cells``).
+        """
+        if not isinstance(d, dict) or any(k not in d for k in ("resolution", "origin", "shape")):
+            raise ParameterError(f"grid: expected {{resolution, origin, shape}}, got {_short_repr(d)}")
+        origin, shape = d["origin"], d["shape"]
+        if not isinstance(origin, (list, tuple)) or len(origin) != 2:
+            raise ParameterError(f"grid.origin: expected [x0, y0], got {_short_repr(origin)}")
+        if not isinstance(shape, (list, tuple)) or len(shape) != 2:
+            raise ParameterError(f"grid.shape: expected [ny, nx], got {_short_repr(shape)}")
+        return cls(check_number(d["resolution"], "grid.resolution", low=0.0, low_open=True),
+                   (check_number(origin[0], "grid.origin[0]"), check_number(origin[1], "grid.origin[1]")),
+                   (check_int(shape[0], "grid.shape[0]", low=1), check_int(shape[1], "grid.shape[1]", low=1)))

@@ -205,3 +205,24 @@ def test_resolve_log_finds_the_folder_log_or_takes_the_one_given(tmp_path):
     assert resolve_log(out, False) is None
     with pytest.raises(SwarmtopoError):
         resolve_log(tmp_path, tmp_path / "nowhere.npz")
+
+
+def test_folder_built_with_a_relative_map_server_domain_evaluates_from_anywhere(tmp_path, monkeypatch):
+    from PIL import Image
+
+    here = tmp_path / "project"
+    here.mkdir()
+    pixels = np.full((20, 20), 254, np.uint8)
+    pixels[8:12, 8:12] = 0  # one square obstacle in a 1 m x 1 m map
+    Image.fromarray(pixels).save(here / "room.pgm")
+    (here / "room.yaml").write_text("image: room.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+                                    "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    monkeypatch.chdir(here)  # the domain is given by a path relative to this folder
+    assert main(["build", "--occupancy", "room.yaml", "-o", "out", "--no-figures", "-q"]) == 0
+    summary = load_summary(here / "out")
+    assert summary["domain_path"] == str((here / "room.yaml").resolve())
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)  # "room.yaml" no longer resolves from here: only domain_path does
+    ev = evaluate_output(here / "out", n_pairs=5)
+    assert ev.true_obstacles == 1 and ev.count_correct

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -89,7 +90,7 @@ RECORDS = [
     ("/robot_b/odom", T0 + 1_000_000_005, 1.5, 2.25, (0.02, 0.001, 0.03)),
     ("/robot_a/pose", T0 + 750_000_001, -0.0, 5e-324, (0.0, 0.0, 0.0)),
     ("/robot_b/odom", T0 + 1_000_000_005, 1.75, 2.5, (1 / 7, 0.1, 1 / 9)),  # same stamp: allowed
-    ("/robot_c/pose", T0 + 86_400_000_000_007, 1e300, -1e300, (2.5, 0.0, 2.5)),
+    ("/robot_c/pose", T0 + 86_400_000_000_007, 9.99e5, -9.99e5, (2.5, 0.0, 2.5)),
 ]
 EXPECTED_IDS = {"/robot_a/pose": 0, "/robot_b/odom": 1, "/robot_c/pose": 2}
 
@@ -390,3 +391,14 @@ def test_corrupt_bag_error_is_one_line(tmp_path):
     folder.mkdir()
     (folder / "metadata.yaml").write_text("rosbag2_bagfile_information: [unclosed\n")
     assert "\n" not in expect_error(folder, "cannot read ROS bag", "metadata.yaml")
+
+
+def test_missing_rosbags_is_one_line_naming_the_extra(tmp_path, monkeypatch, capsys):
+    path = write_bag(tmp_path, "mcap", ROBOT_TOPICS, records())
+    # an import of a module mapped to None raises ModuleNotFoundError: rosbags as if not installed
+    monkeypatch.setitem(sys.modules, "rosbags.highlevel", None)
+    with pytest.raises(LogFormatError, match=r"swarmtopo\[ros\]"):
+        read_log(path)
+    assert main(["build", str(path), "--domain", "square-3", "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "pip install 'swarmtopo[ros]'" in err[0] and "Traceback" not in err[0], err

@@ -47,7 +47,15 @@ def test_plot_topomap_draws_every_edge_and_path():
     for line, path in zip(ax.lines[n_edges:], paths):
         assert np.allclose(line.get_xydata(), path.polyline)
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert labels[0].startswith(f"path 1: {paths[0].length:.2f} m") and len(labels) == 2
+    assert labels[:2] == ["roadmap", "roadmap node"]
+    assert labels[2].startswith(f"path 1: {paths[0].length:.2f} m") and labels[3].startswith("path 2")
+    assert labels[4:] == ["start", "goal"]
+    # the roadmap lies under every path
+    assert max(line.get_zorder() for line in ax.lines[:n_edges]) < min(line.get_zorder() for line in ax.lines[n_edges:])
+    marks = {c.get_label(): c.get_offsets()[0] for c in ax.collections}
+    assert np.allclose(marks["start"], paths[0].polyline[0]) and np.allclose(marks["goal"], paths[0].polyline[-1])
+    # the legend is outside the map
+    assert ax.get_legend().get_bbox_to_anchor().y1 < ax.get_window_extent().y0 + 1
     assert ax.get_title() == f"roadmap: {tm.graph.number_of_nodes()} nodes, {n_edges} edges, 2 obstacle(s)"
     assert ax.get_xlim() == (0.0, 2.0) and ax.get_ylim() == (0.0, 2.0)
 

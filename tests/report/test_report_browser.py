@@ -75,7 +75,7 @@ def test_report_is_self_contained(report_page):
     text = report_page.read_text(encoding="utf-8")
     assert text.startswith("<!DOCTYPE html>")
     srcs = re.findall(r'<img src="([^"]+)"', text)
-    assert len(srcs) == 7  # trajectories, p_free, filtration, barcode, segmentation, wave, AGVD
+    assert len(srcs) == 8  # trajectories, p_free, filtration, barcode, segmentation, wave, AGVD, roadmap
     assert all(s.startswith("data:image/png;base64,") for s in srcs)
     assert not re.search(r'(src|href)="(?!data:|#)', text)  # nothing loaded from outside
     assert "<script" not in text
@@ -83,13 +83,18 @@ def test_report_is_self_contained(report_page):
                     "Evaluation against the true map", "Parameters"):
         assert heading in text
     assert "3 / 3 (correct)" in text and "over the true obstacles" in text
+    roadmap = text[text.index("id=roadmap"):]
+    assert "Roadmap graph and an example plan" in roadmap and "Example plan from" in roadmap
+    assert "distinct homotopy classes" in roadmap
+    assert "The true obstacles are outlined in red" in text
+    assert "the true GVD of the true obstacles" in text  # beside the built AGVD
 
 
 def test_report_without_log_or_evaluation(tmp_path):
     out = _make_out(tmp_path / "out", with_log=False)
     path = write_report(out, path=tmp_path / "page.html", title="no log")
     text = path.read_text(encoding="utf-8")
-    assert len(re.findall(r"<img ", text)) == 6
+    assert len(re.findall(r"<img ", text)) == 7
     assert "No evaluation" in text and "<title>no log</title>" in text
     assert not (out / "report.html").exists()
 
@@ -162,7 +167,7 @@ def test_report_renders_in_headless_chromium(report_page, tmp_path):
         assert driver.title == "swarmtopo report: square-3"
         images = driver.execute_script(
             "return Array.from(document.images).map(i => [i.alt, i.complete, i.naturalWidth, i.naturalHeight]);")
-        assert len(images) == 7
+        assert len(images) == 8
         for alt, complete, width, height in images:
             assert complete and width > 0 and height > 0, f"image {alt!r} did not load"
         logs = driver.get_log("browser")

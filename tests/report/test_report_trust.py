@@ -97,8 +97,8 @@ def test_report_shows_the_verdict_coverage_state_and_each_obstacles_confidence(b
     out, summary = built
     text = render_report(out, log=False)
     srcs = re.findall(r'<img src="([^"]+)"', text)
-    # p_free, coverage, filtration, barcode, segmentation, state, wave, AGVD
-    assert len(srcs) == 8
+    # p_free, coverage, filtration, barcode, segmentation, state, wave, AGVD, roadmap
+    assert len(srcs) == 9
     for section in ("id=verdict", "id=coverage", "id=state"):
         assert section in text
     verdict = text[text.index("id=verdict"):text.index("id=evaluation")]
@@ -148,4 +148,4 @@ def test_report_of_an_old_folder_says_it_has_no_verdict(built, tmp_path):
         np.savez_compressed(tmp_path / "maps.npz", **{k: z[k] for k in z.files if k not in ("coverage", "state")})
     text = render_report(tmp_path, log=False)
     assert "No verdict" in text and "id=coverage" not in text and "id=state" not in text
-    assert len(re.findall(r"<img ", text)) == 6
+    assert len(re.findall(r"<img ", text)) == 7

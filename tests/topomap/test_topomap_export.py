@@ -48,19 +48,52 @@ def _assert_same(a: nx.MultiGraph, b: nx.MultiGraph) -> None:
                             sorted(map(json.dumps, y.values())))
 
 
+def _dist_to_line(points: np.ndarray, line: np.ndarray) -> np.ndarray:
+    """Distance of each point to a polyline (independent of shapely: projection on each segment)."""
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    L2 = np.maximum((ab**2).sum(axis=1), 1e-300)
+    t = np.clip(((points[:, None, :] - a[None]) * ab[None]).sum(axis=2) / L2[None], 0.0, 1.0)
+    proj = a[None] + t[..., None] * ab[None]
+    return np.sqrt(((points[:, None, :] - proj) ** 2).sum(axis=2)).min(axis=1)
+
+
+def _assert_close(a: nx.MultiGraph, b: nx.MultiGraph, tol: float) -> None:
+    """`b` is `a` read back from GeoJSON: floats to 0.1 mm, polylines simplified within `tol`."""
+    assert set(a.nodes) == set(b.nodes)
+    for n, d in a.nodes(data=True):
+        for k, v in d.items():
+            assert b.nodes[n][k] == (pytest.approx(v, abs=5.1e-5) if isinstance(v, float) else v)
+    ea = {(min(u, v), max(u, v), k): d for u, v, k, d in a.edges(keys=True, data=True)}
+    eb = {(min(u, v), max(u, v), k): d for u, v, k, d in b.edges(keys=True, data=True)}
+    assert ea.keys() == eb.keys()
+    for e, d in ea.items():
+        got = eb[e]
+        for k, v in d.items():
+            if k == "polyline":
+                orig, line = np.asarray(v), np.asarray(got[k])
+                assert len(line) <= len(orig)
+                np.testing.assert_allclose(line[[0, -1]], orig[[0, -1]], atol=5.1e-5)
+                if len(line) > 1:
+                    assert _dist_to_line(orig, line).max() <= tol + 1e-4
+            else:
+                assert got[k] == (pytest.approx(v, abs=5.1e-5) if isinstance(v, float) else v)
+
+
 @pytest.mark.parametrize("which", ["raw", "pruned"])
 def test_files_round_trip(graphs, which, tmp_path):
     g = graphs[which]
     paths = write_graph_files(g, tmp_path)
     assert [p.name for p in paths] == ["topomap.graphml", "topomap.json", "topomap.geojson"]
-    for p in paths:
+    for p in paths[:2]:  # GraphML and node-link JSON are exact
         _assert_same(g, read_graph(p))
+    _assert_close(g, read_graph(paths[2]), 0.5 * g.graph["resolution"])
 
 
 def test_in_memory_round_trip_and_multigraph_features(graphs):
     g = graphs["pruned"]
     _assert_same(g, graph_from_json(json.loads(json.dumps(graph_to_json(g)))))
-    _assert_same(g, graph_from_geojson(json.loads(json.dumps(graph_to_geojson(g)))))
+    _assert_close(g, graph_from_geojson(json.loads(json.dumps(graph_to_geojson(g)))), 0.5 * g.graph["resolution"])
     # a multigraph with a self-loop and parallel edges survives as well
     h = g.copy()
     u = next(iter(h.nodes))
@@ -71,7 +104,7 @@ def test_in_memory_round_trip_and_multigraph_features(graphs):
     h.add_edge(u, u, **d)
     h.add_edge(u, u, **d)
     _assert_same(h, graph_from_json(json.loads(json.dumps(graph_to_json(h)))))
-    _assert_same(h, graph_from_geojson(json.loads(json.dumps(graph_to_geojson(h)))))
+    _assert_close(h, graph_from_geojson(json.loads(json.dumps(graph_to_geojson(h, tolerance=0.0)))), 0.0)
 
 
 def test_geojson_layout(graphs, tmp_path):

@@ -11,8 +11,8 @@ from _reference.digital import betti_1
 from swarmtopo.domain import load_domain, rasterize
 from swarmtopo.errors import ParameterError
 from swarmtopo.grid import Grid
-from swarmtopo.gvd import betti_numbers
-from swarmtopo.pipeline import build_from_occupancy
+from swarmtopo.gvd import GvdParams, betti_numbers
+from swarmtopo.pipeline import BuildParams, build_from_occupancy
 from swarmtopo.topomap import ClearanceField, build_graph, cycle_rank, graph_cells, prune
 
 PRESETS = ["arena", "square-1", "square-3", "square-4", "large"]
@@ -22,17 +22,17 @@ PRESETS = ["arena", "square-1", "square-3", "square-4", "large"]
 def built(request):
     cache = {}
 
-    def get(name: str):
-        if name not in cache:
+    def get(name: str, roadmap: str = "corridors"):
+        if (name, roadmap) not in cache:
             if name == "movingai":
                 maps = request.getfixturevalue("shared_maps_dir")
                 d = load_domain(maps / "movingai-arena.yaml")
             else:
                 d = load_domain(name)
-            r = build_from_occupancy(rasterize(d), domain=d)
+            r = build_from_occupancy(rasterize(d), BuildParams(gvd=GvdParams(roadmap=roadmap)), domain=d)
             g = build_graph(r.agvd.mask, r.segmentation.labels, r.grid)
-            cache[name] = (d, r, g, prune(g))
-        return cache[name]
+            cache[name, roadmap] = (d, r, g, prune(g))
+        return cache[name, roadmap]
 
     return get
 
@@ -91,14 +91,26 @@ def _check_invariants(g: nx.MultiGraph, mask: np.ndarray, n_obstacles: int, grid
 
 @pytest.mark.parametrize("name", PRESETS + ["movingai"])
 def test_invariants_before_and_after_pruning(built, name):
-    d, r, g, pg = built(name)
+    d, r, g, pg = built(name, "gvd")
     for graph in (g, pg):
         _check_invariants(graph, r.agvd.mask, r.n_obstacles, r.grid, r.segmentation.labels)
-    # pruning removed exactly the four corner spurs and nothing else
+    # the paper's GVD (four wall sites): pruning removed exactly the four corner spurs and nothing else
     assert sum(1 for w in g if g.degree(w) == 1) == 4
     assert sum(1 for w in pg if pg.degree(w) == 1) == 0
     assert len(pg.graph["pruned_cells"]) > 0
     assert betti_1(r.agvd.mask) == r.n_obstacles
+
+
+@pytest.mark.parametrize("name", PRESETS + ["movingai"])
+def test_corridor_roadmaps_have_no_corner_spurs(built, name):
+    """The corridors roadmap (the default) keeps the invariants and has no spur into a corner:
+    every tip it has is a dead end with more clearance than the corner spurs' h/2."""
+    d, r, g, pg = built(name)
+    for graph in (g, pg):
+        _check_invariants(graph, r.agvd.mask, r.n_obstacles, r.grid, r.segmentation.labels)
+    h = r.grid.resolution
+    assert all(g.nodes[w]["clearance"] > 1.5 * h for w in g if g.degree(w) == 1)
+    assert pg.number_of_edges() == g.number_of_edges()  # nothing for the corner-spur pruning to do
 
 
 @pytest.mark.parametrize("name", ["square-3", "movingai"])

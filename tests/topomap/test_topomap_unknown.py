@@ -126,7 +126,7 @@ def test_a_two_state_map_gives_the_graph_of_today(world):
 
 def test_load_reads_the_state_map(world, tmp_path):
     obstacles, state, mask = world
-    write_summary(tmp_path, {"grid": GRID.to_dict()})
+    write_summary(tmp_path, {"grid": GRID.to_dict(), "n_obstacles": int(max(obstacles.max(), 0))})
     write_maps(tmp_path, {"p_free": np.where(state == 0, 0.9, 0.0), "obstacles": obstacles, "agvd": mask,
                           "state": state})
     tm = TopoMap.load(tmp_path)  # no topomap.json: rebuilt from the AGVD and the state map

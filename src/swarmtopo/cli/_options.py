@@ -4,27 +4,30 @@ Choices and defaults come from the parameter classes of the library
 (:class:`~swarmtopo.swarm.SimulationParams`, :class:`~swarmtopo.probability.ProbabilityParams`,
 :class:`~swarmtopo.topology.TopologyParams`, :class:`~swarmtopo.gvd.GvdParams`,
 :class:`~swarmtopo.confidence.ConfidenceParams`, :class:`~swarmtopo.pipeline.BuildParams`);
-nothing here re-types them.
+nothing here re-types them. Those classes live in the stages (numba, scipy), so the option groups
+that read them are added late (:func:`defer`): ``swarmtopo --help`` builds none of them.
 """
 
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from tqdm import tqdm
 
-from ..confidence import ConfidenceParams
-from ..gvd import GvdParams
-from ..pipeline import BuildParams
-from ..probability import ProbabilityParams
-from ..swarm import LEGACY_SEMANTICS, SimulationParams
-from ..topology import TopologyParams
+from .._gate import DEFAULT_MAX_CELLS
+from ._talk import StageLines, logger
 
-__all__ = ["LOG_HELP", "add_build_options", "add_confidence_options", "add_sim_options", "add_topics_option", "build_params", "sim_params",
-           "stage_progress", "step_progress"]
+if TYPE_CHECKING:  # pragma: no cover
+    from ..pipeline import BuildParams
+    from ..pipeline._jit import JitClock
+    from ..swarm import SimulationParams
+
+__all__ = ["LOG_HELP", "add_build_options", "add_confidence_options", "add_sim_options", "add_topics_option", "build_params",
+           "add_max_cells_option", "defer", "sim_params", "stage_progress", "step_progress"]
 
 LOG_HELP = "robot log: .csv, .npz, ROS 1 .bag, or ROS 2 bag folder / .db3 / .mcap"
 
@@ -58,8 +61,19 @@ _SIM_FLAGS: dict[str, tuple[str, type, str, str]] = {
 # --------------------------------------------------------------------------- simulation
 
 
+def defer(p: argparse.ArgumentParser, add: Callable[[argparse.ArgumentParser], None]) -> None:
+    """``add(p)`` when `p` is used (parsed, or its help shown), if `p` can wait (the CLI's parsers); else now."""
+    later = getattr(p, "defer", None)
+    if later is None:
+        add(p)
+    else:
+        later(add)
+
+
 def _legacy_help() -> str:
     """The help of ``--legacy-motion``: the values of LEGACY_SEMANTICS under their flags."""
+    from ..swarm import LEGACY_SEMANTICS  # the stages load numba: only when this parser is used
+
     values = ", ".join(f"{_SIM_FLAGS[name][0]} {'per step' if value is None else value}"
                        for name, value in LEGACY_SEMANTICS.items())
     return (f"version 0.1's step-based motion and odometry: {values}; "
@@ -67,7 +81,13 @@ def _legacy_help() -> str:
 
 
 def add_sim_options(p: argparse.ArgumentParser) -> None:
-    """The simulation flags (paper Sec. III and V-A), ``--legacy-motion`` and ``--seed``."""
+    """The simulation flags (paper Sec. III and V-A), ``--legacy-motion`` and ``--seed`` (added late, :func:`defer`)."""
+    defer(p, _add_sim_options)
+
+
+def _add_sim_options(p: argparse.ArgumentParser) -> None:
+    from ..swarm import SimulationParams  # the stages load numba: only when this parser is used
+
     g = p.add_argument_group("simulation (paper Sec. III and V-A)")
     defaults = SimulationParams()
     for name, (flag, typ, metavar, text) in _SIM_FLAGS.items():
@@ -83,6 +103,8 @@ def sim_params(args: argparse.Namespace) -> SimulationParams:
     With ``--legacy-motion`` the starting point is :data:`~swarmtopo.swarm.LEGACY_SEMANTICS`
     instead of the defaults; the flags given explicitly still override it.
     """
+    from ..swarm import LEGACY_SEMANTICS, SimulationParams  # the stages load numba: only when a command runs
+
     base: dict[str, Any] = dict(LEGACY_SEMANTICS) if getattr(args, "sim_legacy_motion", False) else {}
     given = {name: getattr(args, f"sim_{name}") for name in _SIM_FLAGS
              if getattr(args, f"sim_{name}", None) is not None}
@@ -93,7 +115,16 @@ def sim_params(args: argparse.Namespace) -> SimulationParams:
 
 
 def add_build_options(p: argparse.ArgumentParser) -> None:
-    """The map-building flags (paper Sec. IV), the score and its confidence, and ``--no-figures``."""
+    """The map-building flags (paper Sec. IV), the score and its confidence, and ``--no-figures`` (late, :func:`defer`)."""
+    defer(p, _add_build_options)
+
+
+def _add_build_options(p: argparse.ArgumentParser) -> None:
+    from ..gvd import GvdParams  # lazy (as every stage import here): the stages load numba and scipy
+    from ..pipeline import BuildParams  # lazy
+    from ..probability import ProbabilityParams  # lazy
+    from ..topology import TopologyParams  # lazy
+
     prob, topo, gvd, build = ProbabilityParams(), TopologyParams(), GvdParams(), BuildParams()
     g = p.add_argument_group("map building (paper Sec. IV)")
     g.add_argument("--score", choices=BuildParams.SCORES, default=build.score,
@@ -109,13 +140,50 @@ def add_build_options(p: argparse.ArgumentParser) -> None:
                    help="use the paper's plain cell integrals instead of Gaussians conditioned on the domain")
     g.add_argument("--gvd-method", choices=GvdParams.METHODS, default=gvd.method,
                    help="corrected wave propagation or the paper's Algorithm 1 taken literally")
+    g.add_argument("--roadmap", choices=GvdParams.ROADMAPS, default=gvd.roadmap,
+                   help="corridors: the GVD plus the medial axis of corridors and dead ends; gvd: the paper's pure "
+                        f"GVD (default {gvd.roadmap}; --score paper always uses gvd)")
+    g.add_argument("--robot-radius", type=float, default=gvd.robot_radius, metavar="R",
+                   help="robot radius [m]: the roadmap keeps only edges with at least this clearance "
+                        f"(default {gvd.robot_radius:g})")
+    g.add_argument("--min-obstacle-area", type=float, default=gvd.min_obstacle_area, metavar="A",
+                   help="--occupancy: remove occupied specks and free islands of at most A m^2 (default: 2x2 "
+                        "cells, the noise of one range return; 0 keeps all)")
     g.add_argument("--ph-backend", choices=TopologyParams.BACKENDS, default=topo.backend, help="cubical-complex library")
     g.add_argument("--no-figures", action="store_true", help="skip OUT/figures/")
-    add_confidence_options(p)
+    g.add_argument("--clip-outside", action="store_true",
+                   help="keep estimates more than 6 sigma outside the domain (with a warning and their count) "
+                        "instead of refusing the log")
+    add_max_cells_option(g)
+    _add_confidence_options(p)
+
+
+def _cell_count(text: str) -> int:
+    """``--max-cells``: a positive whole number, also written as ``5e7``."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number of cells, got {text!r}") from None
+    if not (value >= 1 and value.is_integer() and value < 2**63):
+        raise argparse.ArgumentTypeError(f"expected a positive whole number of cells, got {text!r}")
+    return int(value)
+
+
+def add_max_cells_option(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """``--max-cells N``: the cell budget of every grid, image and array read or built (main applies it)."""
+    p.add_argument("--max-cells", type=_cell_count, default=None, metavar="N",
+                   help=f"most cells of any grid, image or map array (default {DEFAULT_MAX_CELLS:.0e}); "
+                        "inputs over it are refused before anything is allocated")
 
 
 def add_confidence_options(p: argparse.ArgumentParser) -> None:
-    """``--confidence`` and ``--bootstrap`` (the verdict of ``--score evidence``)."""
+    """``--confidence`` and ``--bootstrap`` (the verdict of ``--score evidence``; late, :func:`defer`)."""
+    defer(p, _add_confidence_options)
+
+
+def _add_confidence_options(p: argparse.ArgumentParser) -> None:
+    from ..confidence import ConfidenceParams  # the stages load numba: only when this parser is used
+
     conf = ConfidenceParams()
     g = p.add_argument_group("confidence (--score evidence)")
     g.add_argument("--confidence", type=float, default=conf.confidence, metavar="P",
@@ -127,11 +195,18 @@ def add_confidence_options(p: argparse.ArgumentParser) -> None:
 
 def build_params(args: argparse.Namespace) -> BuildParams:
     """The BuildParams of the map-building flags."""
+    from ..confidence import ConfidenceParams  # lazy (as every stage import here): the stages load numba and scipy
+    from ..gvd import GvdParams  # lazy
+    from ..pipeline import BuildParams  # lazy
+    from ..probability import ProbabilityParams  # lazy
+    from ..topology import TopologyParams  # lazy
+
     return BuildParams(
         resolution=args.resolution,
         probability=ProbabilityParams(rescale=args.rescale, quantile=args.quantile, truncate=not args.no_truncate),
         topology=TopologyParams(backend=args.ph_backend),
-        gvd=GvdParams(method=args.gvd_method),
+        gvd=GvdParams(method=args.gvd_method, roadmap=args.roadmap, robot_radius=args.robot_radius,
+                      min_obstacle_area=args.min_obstacle_area),
         score=args.score,
         confidence=ConfidenceParams(n_bootstrap=args.bootstrap, confidence=args.confidence),
     )
@@ -147,15 +222,20 @@ def add_topics_option(p: argparse.ArgumentParser) -> None:
 # --------------------------------------------------------------------------- progress bars
 
 
-def step_progress(desc: str) -> tuple[Callable[[int, int], None] | None, Callable[[], None]]:
-    """``(update(done, total), close())`` of a step bar on a terminal; ``(None, no-op)`` otherwise."""
-    if not sys.stderr.isatty():
+def _bar_wanted() -> bool:
+    """A tqdm bar: on a terminal, unless ``-q`` (the logger at warnings only)."""
+    return sys.stderr.isatty() and logger.isEnabledFor(logging.INFO)
+
+
+def step_progress(desc: str, unit: str = "step") -> tuple[Callable[[int, int], None] | None, Callable[[], None]]:
+    """``(update(done, total), close())`` of a bar on a terminal (not with ``-q``); ``(None, no-op)`` otherwise."""
+    if not _bar_wanted():
         return None, lambda: None
     state: dict[str, Any] = {"bar": None}
 
     def update(done: int, total: int) -> None:
         if state["bar"] is None:
-            state["bar"] = tqdm(total=total, desc=desc, unit="step", leave=False, dynamic_ncols=True)
+            state["bar"] = tqdm(total=total, desc=desc, unit=unit, leave=False, dynamic_ncols=True)
         bar = state["bar"]
         bar.update(done - bar.n)
 
@@ -166,10 +246,19 @@ def step_progress(desc: str) -> tuple[Callable[[int, int], None] | None, Callabl
     return update, close
 
 
-def stage_progress() -> tuple[Callable[[str, int, int], None] | None, Callable[[], None]]:
-    """``(update(name, i, n), close())`` of the build's stage bar on a terminal; ``(None, no-op)`` otherwise."""
-    if not sys.stderr.isatty():
+def stage_progress(clock: JitClock | None = None,
+                   what: str = "build") -> tuple[Callable[[str, int, int], None] | None, Callable[[], None]]:
+    """``(update(name, i, n), close())`` of the build's stages.
+
+    On a terminal a tqdm bar; without one (or with ``-v``) one log line per finished stage with
+    its time, numba's compiler (`clock`) left out (:class:`~._talk.StageLines`); with ``-q``
+    ``(None, no-op)``.
+    """
+    if not logger.isEnabledFor(logging.INFO):
         return None, lambda: None
+    if not sys.stderr.isatty() or logger.isEnabledFor(logging.DEBUG):
+        lines = StageLines(what, clock)
+        return lines, lines.close
     state: dict[str, Any] = {"bar": None}
 
     def update(name: str, i: int, n: int) -> None:

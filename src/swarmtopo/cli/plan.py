@@ -18,24 +18,30 @@ import sys
 from typing import TYPE_CHECKING, Any, cast
 
 from .._io import atomic_write
-from ..plot import figure_format, plot_topomap, save_figure
-from ..topomap import TopoMap
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
+from ._options import add_max_cells_option
+
 __all__ = ["register", "run"]
+
+EPILOG = """examples:
+  swarmtopo plan out/demo --start 0.2 0.2 --goal 1.3 1.9
+  swarmtopo plan out/demo --start 0.2 0.2 --goal 1.3 1.9 --k 3 --clearance-weight 0.05 -o paths.json --plot paths.png"""
 
 
 def register(subparsers: Any) -> None:
     """Add the ``plan`` subcommand to the ``swarmtopo`` parser."""
     p = subparsers.add_parser("plan", help="plan paths on a built topological map (roadmap)",
                               description="Shortest collision-free paths on the roadmap of a built map, "
-                                          "optionally up to K of them in distinct homotopy classes.")
+                                          "optionally up to K of them in distinct homotopy classes.",
+                              epilog=EPILOG)
     p.add_argument("out_dir", metavar="OUT", help="output folder of 'swarmtopo build' or 'swarmtopo run'")
+    add_max_cells_option(p)
     p.add_argument("--start", nargs=2, type=float, metavar=("X", "Y"), required=True, help="start [m]")
     p.add_argument("--goal", nargs=2, type=float, metavar=("X", "Y"), required=True, help="goal [m]")
-    p.add_argument("--k", type=int, default=1, help="number of paths in distinct homotopy classes (default 1)")
+    p.add_argument("--k", type=int, default=1, metavar="K", help="number of paths in distinct homotopy classes (default 1)")
     p.add_argument("--clearance-weight", type=float, default=0.0, metavar="W",
                    help="favour clearance: edge cost = length + W * integral of ds/clearance, W in m (default 0)")
     p.add_argument("--connect", choices=("retract", "shortest"), default="retract",
@@ -47,6 +53,9 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Plan on OUT's roadmap; write or print the paths; draw them when asked."""
+    from ..plot import figure_format, plot_topomap, save_figure  # lazy (as every stage import here): numba, scipy
+    from ..topomap import TopoMap  # lazy
+
     if args.plot:
         figure_format(args.plot)  # a bad suffix fails before anything is planned or written
     topo = TopoMap.load(args.out_dir)

@@ -5,14 +5,15 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
+from .._gate import MAX_TEXT_BYTES, exists, load_json, read_text
 from .._io import atomic_write, json_default
 from ..domain import Domain, load_domain, parse_shapes, rasterize
-from ..errors import DomainError, ParameterError
+from ..errors import DomainError
 from ..grid import Grid
 from ..logs import RobotLog, read_log
-from ..outputs import EVALUATION, LOG, SUMMARY, load_maps, load_summary
+from ..outputs import EVALUATION, LOG, SUMMARY, check_evaluation, load_maps, load_summary
 from ..topomap import TopoMap
 from ._metrics import evaluate_map
 from ._planning import DEFAULT_PAIRS, DEFAULT_PLANNING_SEED
@@ -30,7 +31,7 @@ def _same_grid(a: Grid, b: Grid) -> bool:
 
 
 def domain_from_summary(summary: Mapping[str, Any], *, where: str = SUMMARY) -> Domain:
-    """The domain recorded in a ``summary.json`` (its preset or file, else its shapes).
+    """The domain recorded in a ``summary.json`` (its preset, its file by ``domain_path`` or as given, else its shapes).
 
     Raises
     ------
@@ -43,7 +44,10 @@ def domain_from_summary(summary: Mapping[str, Any], *, where: str = SUMMARY) -> 
     source = str(d.get("source") or "")
     if source.startswith("preset:"):
         return load_domain(source[len("preset:"):])
-    if source and Path(source).exists():
+    absolute = summary.get("domain_path")  # the file as an absolute path: the folder evaluates from anywhere
+    if isinstance(absolute, str) and exists(absolute):
+        return load_domain(absolute)
+    if source and exists(source):
         return load_domain(source)
     if "obstacles" in d:
         data = {k: d[k] for k in ("name", "width", "height", "obstacles") if k in d}
@@ -154,14 +158,10 @@ def load_evaluation(out_dir: str | Path) -> dict[str, Any] | None:
     path = Path(out_dir) / EVALUATION
     if not path.exists():
         return None
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ParameterError(f"{path}: cannot read evaluation: {err}") from err
-    if not isinstance(data, dict):
-        raise ParameterError(f"{path}: expected a JSON object (the output of 'swarmtopo evaluate'), "
-                             f"got {type(data).__name__}")
-    return data
+    text = read_text(path, limit=MAX_TEXT_BYTES, what="evaluation")
+    data = load_json(text, path=f"{path}: cannot read evaluation")
+    check_evaluation(data, where=str(path))
+    return cast("dict[str, Any]", data)
 
 
 def evaluate_and_write(out_dir: str | Path, domain: Domain | str | Path | None = None, *,

@@ -149,6 +149,10 @@ class Experiment:
         """The same experiment over other seeds (e.g. the held-out seeds 1000-1199)."""
         return replace(self, seeds=tuple(int(s) for s in seeds))
 
+    def with_domains(self, domains: Iterable[str]) -> Experiment:
+        """The same experiment on other domains (preset names or absolute domain paths), not random ones."""
+        return replace(self, domains=tuple(str(d) for d in domains), random_domains=None)
+
     def _cases(self) -> list[tuple[str, int, float, float | None, int]]:
         """(domain, robots, duration, speed, seed) of every run, in run order."""
         if self.regime == "per-seed":

@@ -14,6 +14,7 @@ from .._validate import check_int
 from ._aggregate import aggregate
 from ._model import Experiment, RunSpec
 from ._regimes import regime_groups
+from ._resume import ROWS_FILE, finished_rows, record_row
 from ._schema import load_experiment
 from ._tables import write_results
 from ._worker import init_worker, run_one
@@ -56,7 +57,8 @@ class ExperimentResult:
 
 
 def run_experiment(experiment: Experiment | str | Path, out_dir: str | Path, *, jobs: int | None = None,
-                   progress: Progress | None = None, runner: Runner | None = None) -> ExperimentResult:
+                   progress: Progress | None = None, runner: Runner | None = None,
+                   resume: bool = False) -> ExperimentResult:
     """Run every combination of an experiment and write its tables.
 
     Parameters
@@ -73,6 +75,10 @@ def run_experiment(experiment: Experiment | str | Path, out_dir: str | Path, *, 
     runner : callable, optional
         The function run per :class:`RunSpec` (default :func:`run_one`); it must be picklable
         (a module-level function) for ``jobs > 1``.
+    resume : bool, keyword-only
+        Skip the runs already finished in `out_dir` with the same settings (their rows are
+        kept in ``runs.jsonl``, :mod:`._resume`) and run only the others; default False
+        starts afresh.
 
     Returns
     -------
@@ -89,29 +95,48 @@ def run_experiment(experiment: Experiment | str | Path, out_dir: str | Path, *, 
     specs = exp.runs(out)
     fn = runner or run_one
     cores = available_cores()
-    jobs = min(check_int(cores if jobs is None else jobs, "jobs", low=1), max(1, len(specs)))
-    if progress is not None:
-        progress(0, len(specs))
+    jobs = check_int(cores if jobs is None else jobs, "jobs", low=1)
+    done = finished_rows(out, specs) if resume else {}
+    if not resume:
+        (out / ROWS_FILE).unlink(missing_ok=True)
+    todo = [s for s in specs if s.index not in done]
+    tally = _Tally(out, len(specs), len(done), progress)
+    jobs = min(jobs, max(1, len(todo)))
     if jobs == 1:
-        rows = _run_serial(fn, specs, progress)
+        rows = _run_serial(fn, todo, tally)
     else:
-        rows = _run_parallel(fn, specs, progress, jobs=jobs, threads=max(1, cores // jobs))
-    final = tuple(r for r in rows if r is not None)
+        rows = _run_parallel(fn, todo, tally, jobs=jobs, threads=max(1, cores // jobs))
+    by_index = {**done, **{s.index: r for s, r in zip(todo, rows) if r is not None}}
+    final = tuple(by_index[s.index] for s in specs if s.index in by_index)
     groups = tuple(regime_groups(final) if exp.regime == "per-seed" else aggregate(final))
     files = write_results(exp, final, groups, out)
     return ExperimentResult(exp, final, groups, files)
 
 
-def _run_serial(fn: Runner, specs: Sequence[RunSpec], progress: Progress | None) -> list[dict[str, Any] | None]:
+class _Tally:
+    """Counts finished runs (those resumed included) for `progress` and records each row (``runs.jsonl``)."""
+
+    def __init__(self, out: Path, total: int, done: int, progress: Progress | None) -> None:
+        self.out, self.total, self.done, self.progress = out, total, done, progress
+        if progress is not None:
+            progress(done, total)
+
+    def finished(self, spec: RunSpec, row: dict[str, Any]) -> None:
+        record_row(self.out, spec, row)
+        self.done += 1
+        if self.progress is not None:
+            self.progress(self.done, self.total)
+
+
+def _run_serial(fn: Runner, specs: Sequence[RunSpec], tally: _Tally) -> list[dict[str, Any] | None]:
     rows: list[dict[str, Any] | None] = [None] * len(specs)
     for i, spec in enumerate(specs):
-        rows[i] = fn(spec)
-        if progress is not None:
-            progress(i + 1, len(specs))
+        rows[i] = row = fn(spec)
+        tally.finished(spec, row)
     return rows
 
 
-def _run_parallel(fn: Runner, specs: Sequence[RunSpec], progress: Progress | None, *, jobs: int,
+def _run_parallel(fn: Runner, specs: Sequence[RunSpec], tally: _Tally, *, jobs: int,
                   threads: int) -> list[dict[str, Any] | None]:
     """The runs over `jobs` worker processes of `threads` numba threads each, rows in run order."""
     rows: list[dict[str, Any] | None] = [None] * len(specs)
@@ -119,11 +144,11 @@ def _run_parallel(fn: Runner, specs: Sequence[RunSpec], progress: Progress | Non
     ctx = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=init_worker, initargs=(threads,))
     try:
-        futures = {pool.submit(fn, spec): spec.index for spec in specs}
-        for done, fut in enumerate(as_completed(futures), start=1):
-            rows[futures[fut]] = fut.result()
-            if progress is not None:
-                progress(done, len(specs))
+        futures = {pool.submit(fn, spec): i for i, spec in enumerate(specs)}
+        for fut in as_completed(futures):
+            i = futures[fut]
+            rows[i] = row = fut.result()
+            tally.finished(specs[i], row)
     except BaseException:
         # an interrupt or a failed run: drop the queued runs instead of finishing them
         pool.shutdown(wait=False, cancel_futures=True)

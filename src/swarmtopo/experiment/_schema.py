@@ -6,15 +6,15 @@ integer >= 1, got 0"``.
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Iterable, Mapping
 from dataclasses import fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from .._validate import check_bool, check_choice, check_int, check_number
+from .._gate import MAX_COORDINATE, MAX_YAML_BYTES, exists, load_yaml, read_text
+from .._validate import _short_repr, check_bool, check_choice, check_int, check_number
 from ..domain import list_presets, load_domain
 from ..errors import DomainError, ParameterError
 from ..pipeline import BuildParams
@@ -33,6 +33,12 @@ _REQUIRED = ("domains", "robots", "durations", "seeds")
 #: SimulationParams fields an experiment sweeps at the top level (robots, durations, speed).
 _SWEPT = ("n_robots", "duration", "speed")
 _EVAL_KEYS = ("pairs", "seed")
+#: Most seeds of an experiment, and most runs (every combination of domains, robots, durations,
+#: speeds and seeds).
+MAX_SEEDS = 100_000
+MAX_RUNS = 100_000
+#: Most placement attempts of a random domain.
+_MAX_TRIES = 100_000
 
 
 # --------------------------------------------------------------------------- finding and reading
@@ -53,13 +59,13 @@ def experiment_path(spec: str | Path) -> Path:
     """The file of an experiment: an existing path, or the name of a shipped experiment."""
     text = str(spec)
     path = Path(text)
-    if path.exists():
+    if exists(path):
         return path
     if not path.suffix and "/" not in text:
         entry = resources.files("swarmtopo").joinpath("experiments", f"{text}.yaml")
         if entry.is_file():
             return Path(str(entry))
-        raise ParameterError(f"unknown experiment {text!r}: expected a YAML file or one of "
+        raise ParameterError(f"unknown experiment {_short_repr(text)}: expected a YAML file or one of "
                              f"{', '.join(list_experiments())}")
     raise ParameterError(f"{path}: no such experiment file (shipped experiments: {', '.join(list_experiments())})")
 
@@ -76,16 +82,8 @@ def load_experiment(spec: str | Path) -> Experiment:
         For a domain that cannot be loaded (the message names the file and the field too).
     """
     path = experiment_path(spec)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise ParameterError(f"{path}: cannot read experiment file: {err}") from err
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" line {mark.line + 1}" if mark is not None else ""
-        raise ParameterError(f"{path}:{where} malformed YAML: {getattr(err, 'problem', err)}") from err
+    text = read_text(path, limit=MAX_YAML_BYTES, what="experiment file")
+    data = load_yaml(text, path=path)
     return parse_experiment(data, source=path)
 
 
@@ -130,9 +128,12 @@ def parse_experiment(data: Any, *, source: str | Path = "<experiment>") -> Exper
     if not exp.combinations:
         raise ParameterError(f"{src}: field 'max_robot_seconds': every combination of robots and durations has "
                              f"more than {cap:g} robot-seconds")
+    if exp.n_runs > MAX_RUNS:
+        raise ParameterError(f"{src}: fields 'domains', 'robots', 'durations', 'speed', 'seeds': expected at most "
+                             f"{MAX_RUNS} runs, got {exp.n_runs}")
     _check_combinations(exp)
-    names = [spec.run for spec in exp.runs()]
-    clash = sorted({n for n in names if names.count(n) > 1})
+    counts = Counter(spec.run for spec in exp.runs())  # linear: one pass over the run names
+    clash = sorted(n for n, c in counts.items() if c > 1)
     if clash:
         raise ParameterError(f"{src}: fields 'durations'/'speed': values too close to tell apart in the run names "
                              f"(runs/<run>/ would be overwritten): {', '.join(clash[:3])}")
@@ -157,7 +158,7 @@ def _check_top_level(data: Any, src: str) -> None:
 def _sweep(data: Mapping[str, Any], src: str) -> tuple[tuple[str, ...], tuple[int, ...], tuple[float, ...],
                                                          tuple[int, ...], tuple[float | None, ...]]:
     """The swept fields: domains, robots, durations, seeds and speeds (``(None,)`` when not swept)."""
-    base = Path(src).parent if Path(src).exists() else Path.cwd()
+    base = Path(src).parent if exists(src) else Path.cwd()
     domains: tuple[str, ...] = (RANDOM_DOMAIN,)
     if "domains" in data:
         domains = tuple(_domain_spec(d, src, f"domains[{i}]", base)
@@ -190,20 +191,30 @@ def parse_seeds(text: str, *, name: str = "seeds") -> tuple[int, ...]:
     ((1000, 1001, 1002), (0, 1, 2), (5, 7))
     """
     raw = str(text).strip()
+    if len(raw) > 100_000:
+        raise ParameterError(f"{name}: expected at most {MAX_SEEDS} seeds, got a text of {len(raw)} characters")
     try:
         if ":" in raw:
             a, b = (int(x) for x in raw.split(":"))
-            seeds = tuple(range(a, b))
+            seeds = _bounded(range(a, b), name)
         elif "," in raw:
             seeds = tuple(int(x) for x in raw.split(","))
         else:
-            seeds = tuple(range(int(raw)))
+            seeds = _bounded(range(int(raw)), name)
     except ValueError:
         raise ParameterError(f"{name}: expected 'A:B' (seeds A to B-1), a count N or a list 'a,b,c', "
-                             f"got {text!r}") from None
+                             f"got {_short_repr(text)}") from None
     if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
-        raise ParameterError(f"{name}: expected distinct non-negative seeds (at least one), got {text!r}")
-    return seeds
+        raise ParameterError(f"{name}: expected distinct non-negative seeds (at least one), got {_short_repr(text)}")
+    return _bounded(seeds, name)
+
+
+def _bounded(seeds: range | tuple[int, ...], name: str) -> tuple[int, ...]:
+    """`seeds` as a tuple when there are at most MAX_SEEDS of them (checked before the tuple is made)."""
+    count = max(0, seeds.stop - seeds.start) if isinstance(seeds, range) else len(seeds)  # len() of range(10**30) fails
+    if count > MAX_SEEDS:
+        raise ParameterError(f"{name}: expected at most {MAX_SEEDS} seeds, got {count if count < 10**12 else 'more'}")
+    return tuple(seeds)
 
 
 def _seeds(raw: Any, src: str) -> tuple[int, ...]:
@@ -211,13 +222,13 @@ def _seeds(raw: Any, src: str) -> tuple[int, ...]:
     if isinstance(raw, str):
         return parse_seeds(raw, name=f"{src}: field 'seeds'")
     if not isinstance(raw, list):
-        return tuple(range(_int(raw, src, "seeds", minimum=1)))
+        return _bounded(range(_int(raw, src, "seeds", minimum=1)), f"{src}: field 'seeds'")
     seeds = tuple(_int(v, src, f"seeds[{i}]", minimum=0) for i, v in enumerate(raw))
     if not seeds:
         raise ParameterError(f"{src}: field 'seeds': expected at least one seed")
     if len(set(seeds)) != len(seeds):
-        raise ParameterError(f"{src}: field 'seeds': seeds repeat: {list(seeds)}")
-    return seeds
+        raise ParameterError(f"{src}: field 'seeds': seeds repeat: {_short_repr(list(seeds))}")
+    return _bounded(seeds, f"{src}: field 'seeds'")
 
 
 def _evaluation(data: Mapping[str, Any], src: str) -> tuple[int, int]:
@@ -238,12 +249,17 @@ def _random_domains(data: Mapping[str, Any], src: str) -> dict[str, Any] | None:
     out: dict[str, Any] = {}
     for k, v in opts.items():
         out[k] = tuple(v) if isinstance(v, list) else v
+        most = _MAX_TRIES if k == "max_tries" else MAX_COORDINATE
+        for x in (v if isinstance(v, list) else [v]):
+            if isinstance(x, (int, float)) and not isinstance(x, bool) and abs(x) > most:
+                raise ParameterError(f"{src}: field 'random_domains.{k}': expected values within {most:g}, got "
+                                     f"{_short_repr(x)}")
     try:
         random_domain(0, **out)
     except ParameterError as err:
         raise ParameterError(f"{src}: field 'random_domains': {err}") from err
-    except TypeError as err:  # a value of a kind the generator cannot take
-        raise ParameterError(f"{src}: field 'random_domains': {err}") from err
+    except (TypeError, ValueError, OverflowError) as err:  # a value of a kind the generator cannot take
+        raise ParameterError(f"{src}: field 'random_domains': {' '.join(str(err).split())[:200]}") from None
     return out
 
 
@@ -266,7 +282,7 @@ def _item(key: str, data: Mapping[str, Any], i: int) -> str:
 
 def _string(v: Any, src: str, key: str) -> str:
     if not isinstance(v, str):
-        raise ParameterError(f"{src}: field {key!r}: expected a string, got {v!r}")
+        raise ParameterError(f"{src}: field {key!r}: expected a string, got {_short_repr(v)}")
     return v
 
 
@@ -275,7 +291,7 @@ def _as_list(v: Any, src: str, key: str) -> list[Any]:
     if not out:
         raise ParameterError(f"{src}: field {key!r}: expected at least one value, got an empty list")
     if any(isinstance(x, (list, dict)) for x in out):
-        raise ParameterError(f"{src}: field {key!r}: expected a value or a list of values, got {v!r}")
+        raise ParameterError(f"{src}: field {key!r}: expected a value or a list of values, got {_short_repr(v)}")
     return out
 
 
@@ -300,14 +316,14 @@ def _mapping(v: Any, src: str, key: str) -> dict[str, Any]:
     if v is None:
         return {}
     if not isinstance(v, dict):
-        raise ParameterError(f"{src}: field {key!r}: expected a mapping, got {v!r}")
+        raise ParameterError(f"{src}: field {key!r}: expected a mapping, got {_short_repr(v)}")
     return {str(k): x for k, x in v.items()}
 
 
 def _domain_spec(v: Any, src: str, key: str, base: Path) -> str:
     """A preset name, or a domain file's absolute path (relative to `base`); loaded once to check it."""
     if not isinstance(v, str) or not v:
-        raise ParameterError(f"{src}: field {key!r}: expected a preset name or a domain file, got {v!r}")
+        raise ParameterError(f"{src}: field {key!r}: expected a preset name or a domain file, got {_short_repr(v)}")
     spec = v
     if v not in list_presets():
         p = Path(v)
@@ -336,7 +352,7 @@ def _check_values(src: str, key: str, values: Mapping[str, Any], allowed: Iterab
         if _is_numeric_string(v):
             check_number(v, f"{src}: field '{key}.{k}'")  # raises, with the YAML hint
         if isinstance(v, (list, dict)):
-            raise ParameterError(f"{src}: field '{key}.{k}': expected a single value, got {v!r} "
+            raise ParameterError(f"{src}: field '{key}.{k}': expected a single value, got {_short_repr(v)} "
                                  f"(only robots, durations, speed and seeds are swept)")
 
 

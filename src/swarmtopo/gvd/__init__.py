@@ -35,6 +35,19 @@ Methods
     disc, an L and a 3x3 grid of pillars) and may mark obstacle boundary cells; marks on the
     virtual frame and on unknown cells are dropped.
 
+Roadmaps
+--------
+``roadmap="gvd"`` (the default of :func:`wave_propagation`) is the paper's pure GVD above, bit for
+bit. ``roadmap="corridors"`` (the default of the builds, :class:`GvdParams`) is for real maps,
+where most walls are attached to the map's frame: every interior obstacle is its own site, the
+frame and the wall-attached components are sites whose mutual GVD edges count only where they
+line a corridor, and the roadmap is the GVD of the interior obstacles plus the medial axis of
+every corridor and dead end (two nearest obstacle points seen at 120 degrees or more), the
+deepest places (local maxima of the clearance of at least 3 cells) and nothing else: an exact
+Euclidean feature transform, a distance-ordered homotopic thinning (a deformation retract of
+the free space: one component per free region, one loop around each interior obstacle) and no
+joining by shortest paths. All of it is O(M); see :mod:`swarmtopo.gvd._corridors`.
+
 Unknown cells
 -------------
 ``wave_propagation(..., unknown=mask)`` blocks the unknown cells (``Segmentation.state == 2``)
@@ -50,6 +63,7 @@ Modules
 -------
 ``_params`` (:class:`GvdParams`), ``_sites`` (input checks, site labels, wall edge labels, cell
 kinds), ``_wave`` (the Euclidean wave driver), ``_literal`` (Algorithm 1 as printed),
+``_corridors`` and ``_corridor_kernels`` (the corridors roadmap),
 ``_repair`` (hole filling, thinning, joining), ``_verify`` (the topology check), ``_kernels``
 (every numba kernel), ``_reference`` (the exact discrete GVD and the set distance), ``_agvd``
 (:class:`AGVD` and :func:`wave_propagation`).

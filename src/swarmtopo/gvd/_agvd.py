@@ -12,6 +12,7 @@ from ..errors import ParameterError
 from ..grid import Grid
 from ..segmentation import obstacle_boundary
 from . import _kernels as _k
+from ._corridors import corridor_roadmap
 from ._literal import wave_literal
 from ._params import GvdParams
 from ._repair import repair, seed_empty_regions
@@ -82,7 +83,8 @@ class AGVD:
 
 
 def wave_propagation(obstacles: np.ndarray, boundary: np.ndarray, grid: Grid, *, method: str = GvdParams.method,
-                     progress: Callable[[float], None] | None = None, unknown: np.ndarray | None = None) -> AGVD:
+                     progress: Callable[[float], None] | None = None, unknown: np.ndarray | None = None,
+                     roadmap: str = "gvd") -> AGVD:
     """Build the AGVD of a segmented domain by labelled wave propagation (paper Alg. 1).
 
     Parameters
@@ -110,6 +112,12 @@ def wave_propagation(obstacles: np.ndarray, boundary: np.ndarray, grid: Grid, *,
         every blocked component touching the grid boundary); the AGVD has one loop per
         interior site, ``b1 = N_O + U``. None (default): no unknown cells, bit-identical to
         leaving it out.
+    roadmap : {"gvd", "corridors"}, optional
+        ``"gvd"`` (default of this function): the paper's pure GVD as above. ``"corridors"`` (the
+        default of the builds, :class:`GvdParams`): the GVD of the interior obstacles plus the
+        corridor axes, by an exact feature transform and a distance-ordered homotopic thinning
+        (:mod:`swarmtopo.gvd._corridors`); ``labels`` and ``distance`` then come from the exact
+        Euclidean feature transform. Only with ``method="euclidean"``; ``"literal"`` ignores it.
 
     Returns
     -------
@@ -135,6 +143,7 @@ def wave_propagation(obstacles: np.ndarray, boundary: np.ndarray, grid: Grid, *,
     (1, 1)
     """
     check_choice(method, "method", GvdParams.METHODS)
+    check_choice(roadmap, "roadmap", GvdParams.ROADMAPS)
     if progress is not None and not callable(progress):
         raise ParameterError(f"progress: expected a callable or None, got {type(progress).__name__}")
     obs, n_o = validate_obstacles(obstacles, grid)
@@ -147,16 +156,19 @@ def wave_propagation(obstacles: np.ndarray, boundary: np.ndarray, grid: Grid, *,
         n_o += n_u
     site = site_labels(obs, n_o)
     kind = node_kinds(obs, bnd)
-    if method == "euclidean":
-        mask, label, dist, reached = _euclidean(kind, site, n_o, grid.resolution, progress)
+    if method == "euclidean" and roadmap == "corridors":
+        mask, label, dist = corridor_roadmap(kind, site, n_o, h=grid.resolution, progress=progress)
     else:
-        mask, label, dist, reached = _literal(kind, site, grid.resolution, progress)
-        if unk is not None:  # line 24 may pick a site cell: never an unknown one
-            mask[1:-1, 1:-1] &= ~unk
-    dist[~reached] = np.inf
-    occupied = (site != 0).ravel()
-    dist[occupied] = 0.0
-    label = np.where(occupied, site.ravel(), label)
+        if method == "euclidean":
+            mask, label, dist, reached = _euclidean(kind, site, n_o, grid.resolution, progress)
+        else:
+            mask, label, dist, reached = _literal(kind, site, grid.resolution, progress)
+            if unk is not None:  # line 24 may pick a site cell: never an unknown one
+                mask[1:-1, 1:-1] &= ~unk
+        dist[~reached] = np.inf
+        occupied = (site != 0).ravel()
+        dist[occupied] = 0.0
+        label = np.where(occupied, site.ravel(), label)
     if progress is not None:
         progress(1.0)
     py, px = kind.shape

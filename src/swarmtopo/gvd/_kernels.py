@@ -9,7 +9,9 @@ and ``BLOCKED`` (2, any other occupied cell; not a vertex of the free-region gra
 The priority queue is a 4-ary min-heap of packed int64 entries ``(key << shift) | cell``
 (so ties pop in cell order and the run is deterministic) with lazy deletion: a decrease of
 priority pushes a new entry and stale entries are skipped when popped. Each cell is popped
-once and pushed at most once per neighbour, so a run costs O(M log M). The simple-point table
+once and pushed at most once per neighbour, so a run costs O(M log M). No kernel grows an array
+inside its loop: the heap is enlarged between runs (:func:`swarmtopo.gvd._wave.run_chunks`) and
+:func:`connect_components` counts its candidate links before it stores them. The simple-point table
 that :func:`thin` reads is :func:`swarmtopo._digital.simple_point_lut`.
 """
 
@@ -48,13 +50,6 @@ _DX4 = np.array([0, 1, 0, -1], dtype=np.int64)
 
 
 # --------------------------------------------------------------------------- 4-ary min-heap
-
-
-@njit(cache=True)
-def _grow(heap: np.ndarray, n: int) -> np.ndarray:
-    bigger = np.empty(2 * heap.size + 16, dtype=np.int64)
-    bigger[:n] = heap[:n]
-    return bigger
 
 
 @njit(cache=True, inline="always")
@@ -102,14 +97,6 @@ def _hpop(heap: np.ndarray, n: int) -> tuple[int, int]:
     return top, n
 
 
-@njit(cache=True, inline="always")
-def _push(heap: np.ndarray, n: int, item: int) -> tuple[np.ndarray, int]:
-    """Push `item` on the heap ``heap[:n]``, reallocating a full array; returns (heap, new size)."""
-    if n == heap.size:
-        heap = _grow(heap, n)
-    return heap, _hpush(heap, n, item)
-
-
 # --------------------------------------------------------------------------- wave propagation
 
 
@@ -123,14 +110,16 @@ def wave_euclid_run(kind: np.ndarray, label: np.ndarray, dist2: np.ndarray, src:
     ``u``; the priority of ``u`` is the squared Euclidean distance (in cells, exact integer)
     from ``u`` to that source. Heap entries are ``(d2 << shift) | cell`` (ties popped in cell
     order); an entry whose cell is done or whose key is stale is skipped (lazy deletion).
-    ``state[0]`` is the heap size; the arrays are updated in place and the heap array,
-    reallocated when it grows, is returned with the number of cells popped. (A separate
-    read-only `kind` and a `done` flag array measured faster than one merged state array.)
+    ``state[0]`` is the heap size; the arrays are updated in place. The heap is never grown
+    here: the run stops early when fewer than eight free slots are left, and the caller
+    (:func:`swarmtopo.gvd._wave.run_chunks`) enlarges it and runs again. Returns the number of
+    cells popped and the heap. (A separate read-only `kind` and a `done` flag array measured
+    faster than one merged state array.)
     """
     n = state[0]
     pops = 0
     cmask = (np.int64(1) << shift) - 1
-    while n > 0 and pops < max_pops:
+    while n > 0 and pops < max_pops and n + 8 <= heap.size:
         item, n = _hpop(heap, n)
         top = item & cmask
         if done[top] != 0 or (item >> shift) != dist2[top]:
@@ -159,7 +148,7 @@ def wave_euclid_run(kind: np.ndarray, label: np.ndarray, dist2: np.ndarray, src:
                 dist2[u] = d2
                 src[u] = s
                 label[u] = lab
-                heap, n = _push(heap, n, (d2 << shift) | u)
+                n = _hpush(heap, n, (d2 << shift) | u)
     state[0] = n
     return pops, heap
 
@@ -173,12 +162,13 @@ def wave_literal_run(kind: np.ndarray, label: np.ndarray, srcv: np.ndarray, done
     4-neighbours, ``dist(n, u) = 1``; line 24 picks the neighbour ``q`` (any vertex of the
     free-region graph, popped or not) of minimum ``src`` whose label is set and differs from
     ``label[n]`` (first in S, E, N, W order on ties) and lines 25-26 mark ``q`` in `gvd`. The
-    heap is the lazy one of :func:`wave_euclid_run` (line 32's priority change is a push).
+    heap is the lazy one of :func:`wave_euclid_run` (line 32's priority change is a push; the
+    run stops early when fewer than four free slots are left).
     """
     n = state[0]
     pops = 0
     cmask = (np.int64(1) << shift) - 1
-    while n > 0 and pops < max_pops:
+    while n > 0 and pops < max_pops and n + 4 <= heap.size:
         item, n = _hpop(heap, n)
         top = item & cmask
         st = srcv[top]
@@ -218,7 +208,7 @@ def wave_literal_run(kind: np.ndarray, label: np.ndarray, srcv: np.ndarray, done
             if srcv[u] > st + 1:
                 srcv[u] = st + 1
                 label[u] = lab
-                heap, n = _push(heap, n, ((st + 1) << shift) | u)
+                n = _hpush(heap, n, ((st + 1) << shift) | u)
     state[0] = n
     return pops, heap
 
@@ -348,20 +338,18 @@ def _find(parent: np.ndarray, a: int) -> int:
 
 
 @njit(cache=True)
-def connect_components(kind: np.ndarray, comp: np.ndarray, ncomp: int, py: int, px: int, mask: np.ndarray) -> int:
-    """Join the 8-components of the mask that share a free 8-component by shortest free paths.
+def _grow_meetings(kind: np.ndarray, comp: np.ndarray, py: int, px: int, owner: np.ndarray, parent: np.ndarray,
+                   dist: np.ndarray, e_cost: np.ndarray, e_a: np.ndarray, e_b: np.ndarray) -> int:
+    """The multi-source BFS of :func:`connect_components`; returns the number of meetings.
 
-    `comp` (int32, flat padded) numbers the mask's 8-components ``1..ncomp`` (0 elsewhere). A
-    multi-source breadth-first search over free cells (8-neighbours) grows every component;
-    where two growths meet, the pair ``(a, b)`` of meeting cells is a candidate link of length
-    ``dist[a] + dist[b] + 1``. Kruskal's algorithm keeps the shortest links of a spanning forest
-    and their two back-traced half paths are added to `mask` (uint8) in place. Returns the
-    number of links added.
+    `owner`, `parent` and `dist` are (re)initialised here. Meetings are stored in `e_cost`,
+    `e_a`, `e_b` while they fit (pass arrays of size 0 to count only), so two runs, the first
+    to count and the second to store, give the same meetings in the same order.
     """
     npix = py * px
-    owner = comp.copy()
-    parent = np.full(npix, -1, dtype=np.int64)
-    dist = np.zeros(npix, dtype=np.int64)
+    owner[:] = comp
+    parent[:] = -1
+    dist[:] = 0
     queue = np.empty(npix, dtype=np.int64)
     head = 0
     tail = 0
@@ -369,11 +357,8 @@ def connect_components(kind: np.ndarray, comp: np.ndarray, ncomp: int, py: int, 
         if comp[p] > 0:
             queue[tail] = p
             tail += 1
-    cap = 1024
-    e_cost = np.empty(cap, dtype=np.int64)
-    e_a = np.empty(cap, dtype=np.int64)
-    e_b = np.empty(cap, dtype=np.int64)
     ne = 0
+    cap = e_cost.size
     while head < tail:
         n = queue[head]
         head += 1
@@ -394,24 +379,39 @@ def connect_components(kind: np.ndarray, comp: np.ndarray, ncomp: int, py: int, 
                 queue[tail] = u
                 tail += 1
             elif owner[u] != owner[n] and n < u:
-                if ne == cap:
-                    cap *= 2
-                    c2 = np.empty(cap, dtype=np.int64)
-                    a2 = np.empty(cap, dtype=np.int64)
-                    b2 = np.empty(cap, dtype=np.int64)
-                    c2[:ne] = e_cost[:ne]
-                    a2[:ne] = e_a[:ne]
-                    b2[:ne] = e_b[:ne]
-                    e_cost = c2
-                    e_a = a2
-                    e_b = b2
-                e_cost[ne] = dist[n] + dist[u] + 1
-                e_a[ne] = n
-                e_b[ne] = u
+                if ne < cap:
+                    e_cost[ne] = dist[n] + dist[u] + 1
+                    e_a[ne] = n
+                    e_b[ne] = u
                 ne += 1
+    return ne
+
+
+@njit(cache=True)
+def connect_components(kind: np.ndarray, comp: np.ndarray, ncomp: int, py: int, px: int, mask: np.ndarray) -> int:
+    """Join the 8-components of the mask that share a free 8-component by shortest free paths.
+
+    `comp` (int32, flat padded) numbers the mask's 8-components ``1..ncomp`` (0 elsewhere). A
+    multi-source breadth-first search over free cells (8-neighbours) grows every component;
+    where two growths meet, the pair ``(a, b)`` of meeting cells is a candidate link of length
+    ``dist[a] + dist[b] + 1``. Kruskal's algorithm keeps the shortest links of a spanning forest
+    and their two back-traced half paths are added to `mask` (uint8) in place. The search runs
+    twice, to count the candidates and then to store them in arrays allocated once. Returns the
+    number of links added.
+    """
+    npix = py * px
+    owner = np.empty(npix, dtype=np.int32)
+    parent = np.empty(npix, dtype=np.int64)
+    dist = np.empty(npix, dtype=np.int64)
+    empty = np.empty(0, dtype=np.int64)
+    ne = _grow_meetings(kind, comp, py, px, owner, parent, dist, empty, empty, empty)
+    e_cost = np.empty(ne, dtype=np.int64)
+    e_a = np.empty(ne, dtype=np.int64)
+    e_b = np.empty(ne, dtype=np.int64)
+    _grow_meetings(kind, comp, py, px, owner, parent, dist, e_cost, e_a, e_b)
     # the BFS may record a meeting before the far cell's final owner is known; owners are fixed
     # once set, so every recorded pair is valid.
-    order = np.argsort(e_cost[:ne], kind="mergesort")
+    order = np.argsort(e_cost, kind="mergesort")
     uf = np.arange(ncomp + 1, dtype=np.int64)
     links = 0
     for i in range(ne):

@@ -33,5 +33,5 @@ def wave_literal(kind: np.ndarray, site: np.ndarray, progress: Callable[[float],
     gvd = np.zeros(npix, dtype=np.uint8)
     total = int(np.count_nonzero(kf != _k.BLOCKED))
     run_chunks(lambda hp, m: _k.wave_literal_run(kf, label, srcv, done, hp, state, gvd, py, px, shift, m),
-                heap, total, progress, 0.9)
+               heap, state, total, progress, 0.9)
     return label, srcv, gvd

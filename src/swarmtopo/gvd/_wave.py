@@ -27,22 +27,29 @@ def heap_init(sources: np.ndarray, npix: int, max_key: int) -> tuple[np.ndarray,
     shift = max(1, int(npix - 1).bit_length())
     if (int(max_key) << shift) >= (1 << 62):
         raise ParameterError(f"grid of {npix} cells is too large for the wave propagation")
-    heap = np.empty(max(2 * sources.size, 1024), dtype=np.int64)  # grows in the kernels
+    heap = np.empty(max(2 * sources.size, 1024), dtype=np.int64)  # grown between kernel runs
     heap[: sources.size] = sources  # key 0: sorted cell indices are already a heap
     return heap, np.array([sources.size], dtype=np.int64), shift
 
 
-def run_chunks(step: Callable[[np.ndarray, int], tuple[int, np.ndarray]], heap: np.ndarray, total: int,
-                progress: Callable[[float], None] | None, scale: float) -> None:
-    """Call ``step(heap, CHUNK)`` until a chunk pops fewer cells, reporting ``scale * done / total``."""
+def run_chunks(step: Callable[[np.ndarray, int], tuple[int, np.ndarray]], heap: np.ndarray, state: np.ndarray,
+               total: int, progress: Callable[[float], None] | None, scale: float) -> None:
+    """Call ``step(heap, CHUNK)`` until the heap (size ``state[0]``) is empty, reporting
+    ``scale * done / total``; a run that stopped because the heap was nearly full gets it doubled
+    (outside the compiled loop) and goes on."""
     done = 0
     while True:
         popped, heap = step(heap, CHUNK)
         done += popped
         if progress is not None:
             progress(scale * min(1.0, done / max(total, 1)))
-        if popped < CHUNK:
+        n = int(state[0])
+        if n == 0:
             return
+        if n + 8 > heap.size:
+            bigger = np.empty(2 * heap.size + 16, dtype=np.int64)
+            bigger[:n] = heap[:n]
+            heap = bigger
 
 
 def wave_euclid(kind: np.ndarray, site: np.ndarray, progress: Callable[[float], None] | None
@@ -64,5 +71,5 @@ def wave_euclid(kind: np.ndarray, site: np.ndarray, progress: Callable[[float], 
     heap, state, shift = heap_init(sources, npix, py * py + px * px)
     total = int(np.count_nonzero(kf != _k.BLOCKED))
     run_chunks(lambda hp, m: _k.wave_euclid_run(kf, label, dist2, src, done, hp, state, py, px, shift, m),
-                heap, total, progress, 0.8)
+               heap, state, total, progress, 0.8)
     return label, dist2, src

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from .._gate import MAX_COORDINATE
 from ..errors import LogFormatError
 
 __all__ = ["RobotLog", "REQUIRED_COLUMNS", "TRUE_COLUMNS", "Locate", "from_columns"]
@@ -16,6 +17,11 @@ __all__ = ["RobotLog", "REQUIRED_COLUMNS", "TRUE_COLUMNS", "Locate", "from_colum
 REQUIRED_COLUMNS = ("robot", "t", "x", "y", "var_x", "cov_xy", "var_y")
 TRUE_COLUMNS = ("true_x", "true_y")
 _PSD_RTOL = 1e-9
+#: Physical ranges: positions within MAX_COORDINATE m of 0, variances at most its square, times
+#: within 1e12 s (ids below 2**53 when given as floats, which hold no larger integer exactly).
+_RANGES = {"x": MAX_COORDINATE, "y": MAX_COORDINATE, "true_x": MAX_COORDINATE, "true_y": MAX_COORDINATE,
+           "var_x": MAX_COORDINATE**2, "var_y": MAX_COORDINATE**2, "cov_xy": MAX_COORDINATE**2, "t": 1e12}
+_EXACT_FLOAT_IDS = 2.0**53
 
 #: Turns a record index into a location for messages: ``"line 17"``, ``"robot 2 record 5"``.
 Locate = Callable[[int], str]
@@ -157,8 +163,8 @@ def _column_names(cols: Mapping[str, Any], source: str) -> list[str]:
 
 def _float_columns(cols: Mapping[str, Any], names: list[str], source: str) -> dict[str, np.ndarray]:
     """Each column as a flat float64 array, all of one non-zero length."""
-    arrays = {}
-    for name in names:
+    arrays = {"robot": _robot_column(cols["robot"], source)}
+    for name in names[1:]:
         try:
             arr = np.asarray(cols[name], dtype=np.float64).reshape(-1)
         except (TypeError, ValueError) as err:
@@ -173,13 +179,40 @@ def _float_columns(cols: Mapping[str, Any], names: list[str], source: str) -> di
     return arrays
 
 
+def _robot_column(value: Any, source: str) -> np.ndarray:
+    """The robot ids as a flat array: integers kept exactly (int64), floats only below 2**53."""
+    try:
+        arr = np.asarray(value).reshape(-1)
+        if arr.dtype.kind == "u":
+            if arr.size and int(arr.max()) >= 2**63:
+                raise LogFormatError(f"{source}: column robot: expected ids that fit in int64, got {int(arr.max())}")
+            return arr.astype(np.int64)
+        if arr.dtype.kind == "i":
+            return arr.astype(np.int64)
+        arr = arr.astype(np.float64)
+    except (TypeError, ValueError) as err:
+        raise LogFormatError(f"{source}: column robot: expected numbers: {' '.join(str(err).split())[:120]}") from None
+    big = np.isfinite(arr) & (np.abs(arr) >= _EXACT_FLOAT_IDS)
+    if big.any():
+        raise LogFormatError(f"{source}: column robot: expected integer ids (ids from 2**53 on are not exact as "
+                             f"floats and would merge), got {arr[big][0]:.17g}")
+    return arr
+
+
 def _check_values(arrays: dict[str, np.ndarray], names: list[str], source: str, locate: Locate) -> None:
-    """Finite values, integer robot ids, non-negative variances, positive semi-definite covariances."""
+    """Finite values within physical ranges, integer robot ids, non-negative variances, PSD covariances."""
     for name in names:
         bad = ~np.isfinite(arrays[name])
         if bad.any():
             i = int(np.argmax(bad))
             raise LogFormatError(f"{source}: {locate(i)}: field {name}: expected a finite number, got {arrays[name][i]}")
+    for name, most in _RANGES.items():
+        if name in arrays:
+            bad = np.abs(arrays[name]) > most
+            if bad.any():
+                i = int(np.argmax(bad))
+                raise LogFormatError(f"{source}: {locate(i)}: field {name}: expected a value within {most:g} of 0 "
+                                     f"(a physical range), got {float(arrays[name][i])!r}")
     robot = arrays["robot"]
     bad = (robot != np.round(robot)) | (robot < 0)
     if bad.any():
@@ -206,7 +239,10 @@ def _sorted_log(arrays: dict[str, np.ndarray], metadata: dict[str, Any], source:
     robot_i = arrays["robot"].astype(np.int64)
     t = arrays["t"]
     k = len(t)
-    order = np.lexsort((np.arange(k), robot_i))  # stable by robot, keeping file order within a robot
+    if k < 2 or bool((robot_i[1:] >= robot_i[:-1]).all()):
+        order = np.arange(k)  # already by robot: the stable sort below would give this order
+    else:
+        order = np.lexsort((np.arange(k), robot_i))  # stable by robot, keeping file order within a robot
     same = robot_i[order][1:] == robot_i[order][:-1]
     back = same & (t[order][1:] < t[order][:-1])
     if back.any():

@@ -2,54 +2,43 @@
 
 from __future__ import annotations
 
-import json
-import zipfile
-import zlib
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 
+from .._gate import MAX_LOG_BYTES, MAX_RECORDS, load_json
+from .._gate import read_npz as gate_npz
 from .._io import atomic_write
 from ..errors import LogFormatError
 from ._model import REQUIRED_COLUMNS, TRUE_COLUMNS, RobotLog, from_columns
 
 __all__ = ["read_npz", "write_npz"]
 
-_NPZ_ERRORS = (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError)
+#: Allowed dtype kinds of the members: real numbers or bools for the columns, a string for the metadata.
+_KINDS = {"metadata": "U", "*": "fiub"}
 
 
 def read_npz(path: Path) -> RobotLog:
-    """Read and validate an NPZ log (messages name the file, robot and record)."""
-    try:
-        cols, meta_raw = _load(path)
-    except _NPZ_ERRORS as err:
-        raise LogFormatError(f"{path}: not a readable NPZ log: {err}") from err
-    try:
-        metadata = json.loads(meta_raw)
-    except json.JSONDecodeError as err:
-        raise LogFormatError(f"{path}: field metadata: expected a JSON string: {err.msg}") from err
+    """Read and validate an NPZ log (messages name the file, robot and record).
+
+    Every member is checked from its ``.npy`` header before it is read (see
+    :func:`swarmtopo._gate.read_npz`): real numbers only, at most
+    :data:`~swarmtopo._gate.MAX_RECORDS` values per column, no duplicate member.
+    """
+    members = gate_npz(path, what="log", kinds=_KINDS, max_elements=MAX_RECORDS, limit=MAX_LOG_BYTES,
+                       error=LogFormatError)
+    if not members:
+        raise LogFormatError(f"{path}: not a readable NPZ log: expected an NPZ archive of columns, got no member")
+    cols = {name: members[name] for name in (*REQUIRED_COLUMNS, *TRUE_COLUMNS) if name in members}
+    meta = members.get("metadata")
+    if meta is not None and meta.shape != ():
+        raise LogFormatError(f"{path}: field metadata: expected a JSON string, got an array of shape {meta.shape}")
+    meta_raw = "{}" if meta is None else str(meta)
+    metadata = load_json(meta_raw, path=f"{path}: field metadata", error=LogFormatError)
     if not isinstance(metadata, dict):
         raise LogFormatError(f"{path}: field metadata: expected a JSON object, got {type(metadata).__name__}")
     return from_columns(cols, metadata, str(path), None)
-
-
-def _load(path: Path) -> tuple[dict[str, np.ndarray], str]:
-    """The known columns and the raw metadata string of the archive (``"{}"`` when absent)."""
-    with open(path, "rb") as fh:
-        data = np.load(fh, allow_pickle=False)
-        if not isinstance(data, np.lib.npyio.NpzFile):
-            raise ValueError(f"expected an NPZ archive of columns, got a single {type(data).__name__}")
-        # np.load does not always reach the end of a deflate stream, so the CRC-32 of a damaged
-        # member may go unchecked: verify every member first (testzip names the first bad one).
-        archive = data.zip
-        bad = archive.testzip() if archive is not None else None
-        if bad is not None:
-            raise ValueError(f"member {bad!r} is corrupt (CRC-32 or header mismatch)")
-        files = set(data.files)
-        cols = {name: data[name] for name in (*REQUIRED_COLUMNS, *TRUE_COLUMNS) if name in files}
-        meta_raw = str(data["metadata"]) if "metadata" in files else "{}"
-    return cols, meta_raw
 
 
 def write_npz(log: RobotLog, path: Path, meta: str) -> Path:

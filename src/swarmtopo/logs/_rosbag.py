@@ -14,6 +14,17 @@ When every robot topic ``<ns>/<name>`` has a sibling ``<ns>/ground_truth`` topic
 (PoseStamped, Odometry or PoseWithCovarianceStamped), ``true_pos`` is filled with the
 ground-truth position whose ``header.stamp`` is nearest to each record's stamp.
 
+**Frames.** Each robot message's ``header.frame_id`` is the frame of its pose. When the robots
+log in different frames (their own odometry frames), each frame is placed in the map frame by an
+initial pose (``initial_poses``, see :func:`swarmtopo.logs.read_initial_poses`) or by the bag's
+``/tf_static`` transforms (``tf2_msgs/msg/TFMessage``); see :mod:`swarmtopo.logs._frames`. A bag
+whose robots end in several frames is an error naming them. ``metadata["frames"]`` keeps each
+topic's frame, ``metadata["map_frame"]`` the map frame and ``metadata["frame_transforms"]`` the
+pose ``[x, y, theta]`` applied to each transformed topic.
+
+``metadata["skipped_topics"]`` names the robot-like topics that were not read and why (no
+messages; ``PoseStamped`` without covariance), for the build's warnings.
+
 All failures are :class:`~swarmtopo.errors.LogFormatError` naming the bag, and where there is
 one the topic and the 0-based message index within the topic (in bag order).
 """
@@ -22,7 +33,7 @@ from __future__ import annotations
 
 import functools
 import warnings
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import LogFormatError, ParameterError
+from ._frames import Pose2D, StaticTransform, resolve_frames, transform_records, yaw_of_quaternion
 from ._model import RobotLog
 
 __all__ = ["read_bag", "is_bag_path", "SUPPORTED_TYPES", "GROUND_TRUTH_TYPES"]
@@ -41,6 +53,8 @@ POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
 SUPPORTED_TYPES = (POSE_COV, ODOMETRY)
 GROUND_TRUTH_TYPES = (POSE_STAMPED, ODOMETRY, POSE_COV)
 GROUND_TRUTH_NAME = "ground_truth"
+TF_STATIC = "/tf_static"
+TF_MESSAGE = "tf2_msgs/msg/TFMessage"
 ROS2_STORAGE_SUFFIXES = (".db3", ".mcap")
 _NS = 1_000_000_000
 
@@ -155,7 +169,8 @@ def _select(source: str, found: dict[str, str], topics: list[str] | None) -> lis
     return sorted(topics)
 
 
-def read_bag(path: str | Path, *, topics: Iterable[str] | str | None = None) -> RobotLog:
+def read_bag(path: str | Path, *, topics: Iterable[str] | str | None = None,
+             initial_poses: Mapping[str, Pose2D] | None = None) -> RobotLog:
     """Read and validate the robot log recorded in a ROS 1 or ROS 2 bag.
 
     Parameters
@@ -167,6 +182,10 @@ def read_bag(path: str | Path, *, topics: Iterable[str] | str | None = None) -> 
     topics
         Robot topics to read (each of type PoseWithCovarianceStamped or Odometry). ``None``:
         every topic of those types except ``.../ground_truth`` topics.
+    initial_poses : mapping, optional
+        ``{robot: (x, y, theta)}`` (robot id, topic, namespace or frame; see
+        :func:`swarmtopo.logs.read_initial_poses`): the pose of each robot's frame in the map
+        frame. They take precedence over the bag's ``/tf_static``.
 
     Returns
     -------
@@ -179,9 +198,10 @@ def read_bag(path: str | Path, *, topics: Iterable[str] | str | None = None) -> 
     ------
     LogFormatError
         For a missing, unreadable or corrupt bag; a requested topic that is missing or of the
-        wrong type; a bag with no supported topic; or a record breaking a log rule (NaN or inf,
-        negative variance, non-PSD covariance, time going backwards within a topic). Messages
-        name the bag, the topic and the 0-based message index.
+        wrong type; a bag with no supported topic; robots in several frames without transforms;
+        or a record breaking a log rule (NaN or inf, negative variance, non-PSD covariance, time
+        going backwards within a topic). Messages name the bag, the topic and the 0-based message
+        index.
     """
     path = Path(path)
     source = str(path)
@@ -197,6 +217,7 @@ def read_bag(path: str | Path, *, topics: Iterable[str] | str | None = None) -> 
         "msgtypes": {t: bag.found[t] for t in robot_topics},
         "t0_ns": int(t0_ns),
     }
+    _place_in_map(source, bag, robot_topics, cols, metadata, initial_poses)
     _attach_truth(source, bag, robot_topics, ns_parts, cols, metadata)
 
     def locate(i: int) -> str:
@@ -216,11 +237,18 @@ class _Bag:
     stamps: dict[str, list[int]] = field(default_factory=dict)
     values: dict[str, list[tuple[float, ...]]] = field(default_factory=dict)
     counts: dict[str, int] = field(default_factory=dict)
+    frames: dict[str, set[str]] = field(default_factory=dict)
+    static: dict[str, StaticTransform] = field(default_factory=dict)
+    skipped: dict[str, str] = field(default_factory=dict)
 
 
 def _read(source: str, bag_path: Path, fmt: str, wanted: list[str] | None) -> _Bag:
     """Open the bag, choose the topics and read their messages (the reader is always closed)."""
-    from rosbags.highlevel import AnyReader  # rosbags is heavy and needed for bags only
+    try:
+        from rosbags.highlevel import AnyReader  # rosbags is heavy, needed for bags only, and optional ([ros])
+    except ModuleNotFoundError as err:
+        raise LogFormatError(f"{source}: reading a ROS bag needs the rosbags package, which is not installed: "
+                             f"pip install 'swarmtopo[ros]'") from err
 
     with _rosbags_errors(source, "cannot read ROS bag"):
         reader = AnyReader([bag_path], default_typestore=_default_typestore(fmt))
@@ -239,6 +267,9 @@ def _read(source: str, bag_path: Path, fmt: str, wanted: list[str] | None) -> _B
         truth_topics = {t: g for t, g in truth_topics.items()
                         if g in found and found[g] in GROUND_TRUTH_TYPES and g not in robot_topics}
         bag = _Bag(found, robot_topics, truth_topics)
+        if wanted is None:  # robot-like topics that were not read (with --topics, the choice is the user's)
+            bag.skipped = {t: f"type {POSE_STAMPED} carries no covariance" for t, m in found.items()
+                           if m == POSE_STAMPED and not _is_ground_truth(t)}
         _read_messages(source, reader, conns_by_topic, bag)
     finally:
         with _rosbags_errors(source, "cannot close ROS bag"):
@@ -252,11 +283,17 @@ def _read_messages(source: str, reader: Any, conns_by_topic: dict[str, list[Any]
     bag.stamps = {t: [] for t in read_topics}
     bag.values = {t: [] for t in read_topics}
     bag.counts = dict.fromkeys(read_topics, 0)
-    connections = [c for t in read_topics for c in conns_by_topic[t]]
+    bag.frames = {t: set() for t in bag.robot_topics}
+    tf_conns = [c for c in conns_by_topic.get(TF_STATIC, []) if c.msgtype == TF_MESSAGE]
+    connections = [c for t in read_topics for c in conns_by_topic[t]] + tf_conns
     robot_set = set(bag.robot_topics)
     with _rosbags_errors(source, "cannot read ROS bag"):
         for conn, _, raw in reader.messages(connections=connections):
             topic = conn.topic
+            if topic == TF_STATIC:
+                with _rosbags_errors(source, f"topic {TF_STATIC}: cannot decode {conn.msgtype}"):
+                    _read_static(reader.deserialize(raw, conn.msgtype), bag)
+                continue
             index = bag.counts[topic]
             bag.counts[topic] = index + 1
             with _rosbags_errors(source, f"topic {topic} message {index}: cannot decode {conn.msgtype}"):
@@ -266,9 +303,53 @@ def _read_messages(source: str, reader: Any, conns_by_topic: dict[str, list[Any]
                     pos = msg.pose.pose.position
                     c = msg.pose.covariance
                     bag.values[topic].append((float(pos.x), float(pos.y), float(c[0]), float(c[1]), float(c[7])))
+                    bag.frames[topic].add(_frame_name(msg.header.frame_id))
                 else:
                     pos = (msg.pose if conn.msgtype == POSE_STAMPED else msg.pose.pose).position
                     bag.values[topic].append((float(pos.x), float(pos.y)))
+
+
+def _frame_name(frame_id: Any) -> str:
+    """A tf frame name: without the leading ``/`` of ROS 1 names."""
+    return str(frame_id).lstrip("/")
+
+
+def _read_static(msg: Any, bag: _Bag) -> None:
+    """Add the transforms of one ``/tf_static`` message (child -> parent, x, y, yaw)."""
+    for tr in msg.transforms:
+        t, q = tr.transform.translation, tr.transform.rotation
+        child = _frame_name(tr.child_frame_id)
+        bag.static[child] = StaticTransform(_frame_name(tr.header.frame_id), child,
+                                            (float(t.x), float(t.y), yaw_of_quaternion(q.x, q.y, q.z, q.w)))
+
+
+def _place_in_map(source: str, bag: _Bag, robot_topics: list[str], cols: dict[str, np.ndarray],
+                  metadata: dict[str, Any], initial_poses: Mapping[str, Pose2D] | None) -> None:
+    """Transform each robot's records into the map frame (in place) and record the frames in `metadata`."""
+    for topic in robot_topics:
+        if len(bag.frames[topic]) > 1:
+            raise LogFormatError(f"{source}: topic {topic}: poses in several frames "
+                                 f"({', '.join(map(repr, sorted(bag.frames[topic])))}); expected one frame per robot")
+    frames = {t: next(iter(bag.frames[t])) for t in robot_topics}
+    ids = {t: i for i, t in enumerate(robot_topics)}
+    map_frame, moves = resolve_frames(frames, ids, initial_poses=initial_poses, static=bag.static, source=source)
+    for topic, pose in moves.items():
+        rows = cols["robot"] == ids[topic]
+        mean = np.stack([cols["x"][rows], cols["y"][rows]], axis=1)
+        cov = np.empty((int(rows.sum()), 2, 2))
+        cov[:, 0, 0], cov[:, 1, 1] = cols["var_x"][rows], cols["var_y"][rows]
+        cov[:, 0, 1] = cov[:, 1, 0] = cols["cov_xy"][rows]
+        mean, cov = transform_records(mean, cov, pose)
+        cols["x"][rows], cols["y"][rows] = mean[:, 0], mean[:, 1]
+        cols["var_x"][rows], cols["cov_xy"][rows], cols["var_y"][rows] = cov[:, 0, 0], cov[:, 0, 1], cov[:, 1, 1]
+    metadata["frames"] = frames
+    metadata["map_frame"] = map_frame
+    if moves:
+        metadata["frame_transforms"] = {t: list(p) for t, p in moves.items()}
+    skipped = dict(bag.skipped)
+    skipped.update({t: "no messages" for t in bag.robot_topics if not bag.counts.get(t)})
+    if skipped:
+        metadata["skipped_topics"] = skipped
 
 
 def _nonempty_topics(source: str, bag: _Bag, requested: bool) -> list[str]:

@@ -22,16 +22,21 @@ Modules
 -------
 ``_params`` (:class:`BuildParams` and its flat names), ``_result`` (:class:`MapResult`,
 :class:`Assessment`, :class:`ObstacleReport`), ``_evidence`` (the phases of both scores) and
-``_build`` (the builds) and ``_write`` (the output folder).
+``_build`` (the builds) and ``_write`` (the output folder); ``_jit`` (numba's compile time, left
+out of ``timings_s`` and reported as ``compile_s``).
 """
 
 from ..outputs import MAP_ARRAYS, load_maps, load_summary
 from ._build import Progress, build_from_occupancy, build_map, occupancy_for
+from ._dask import dask_build_map
 from ._evidence import NOT_ASSESSED
+from ._incremental import IncrementalMap
 from ._params import SCORES, BuildParams
 from ._result import VERDICTS, Assessment, MapResult, ObstacleReport, obstacle_reports
+from ._warnings import build_warnings, with_warnings
 from ._write import write_outputs
 
-__all__ = ["MAP_ARRAYS", "NOT_ASSESSED", "SCORES", "VERDICTS", "Assessment", "BuildParams", "MapResult",
-           "ObstacleReport", "Progress", "build_from_occupancy", "build_map", "load_maps", "load_summary",
-           "obstacle_reports", "occupancy_for", "write_outputs"]
+__all__ = ["MAP_ARRAYS", "NOT_ASSESSED", "SCORES", "VERDICTS", "Assessment", "BuildParams", "IncrementalMap", "MapResult",
+           "ObstacleReport", "Progress", "build_from_occupancy", "build_map", "dask_build_map", "load_maps", "load_summary",
+           "obstacle_reports", "occupancy_for", "write_outputs",
+           "build_warnings", "with_warnings"]

@@ -47,7 +47,7 @@ from ._params import BuildParams
 from ._result import Assessment, ObstacleReport, obstacle_reports
 
 __all__ = ["NOT_ASSESSED", "evidence_assessment", "evidence_bootstrap", "evidence_probability", "evidence_segmentation",
-           "evidence_topology", "log_duration", "map_coverage", "not_assessed", "paper_probability"]
+           "evidence_topology", "log_duration", "map_coverage", "not_assessed", "paper_probability", "tiles_probability"]
 
 #: The reason given by builds without a confidence model.
 NOT_ASSESSED = {
@@ -58,21 +58,26 @@ NOT_ASSESSED = {
 
 
 def evidence_probability(log: RobotLog, grid: Grid, params: BuildParams) -> tuple[ScoreTiles, ProbabilityMap]:
-    """Phase 1: the score tiles of the robot groups and the probability map of their sum.
-
-    ``p_free`` is the paper's rescaling (:func:`~swarmtopo.probability.rescale_score`) of
-    ``tiles.sum(0)``, which equals the Eq. 2 score of all records to about 1e-12.
-    """
+    """Phase 1: the score tiles of the robot groups and the probability map of their sum."""
     prob = params.probability
     tiles = robot_score_tiles(log.mean, log.cov, log.robot, grid, support_sigmas=prob.support_sigmas,
                               truncate=prob.truncate)
+    return tiles, tiles_probability(tiles, grid, params, len(log))
+
+
+def tiles_probability(tiles: ScoreTiles, grid: Grid, params: BuildParams, n_samples: int) -> ProbabilityMap:
+    """The probability map of the tiles' sum.
+
+    ``p_free`` is the paper's rescaling (:func:`~swarmtopo.probability.rescale_score`) of
+    ``tiles.total()``, which equals the Eq. 2 score of all records to about 1e-12.
+    """
+    prob = params.probability
     score = tiles.total()
     p_free, scale = rescale_score(score, method=prob.rescale, C=prob.C, quantile=prob.quantile)
     for a in (score, p_free):
         a.flags.writeable = False
-    pmap = ProbabilityMap(p_free=p_free, score=score, grid=grid, rescale=prob.rescale, C=prob.C, scale=scale,
-                          n_samples=len(log))
-    return tiles, pmap
+    return ProbabilityMap(p_free=p_free, score=score, grid=grid, rescale=prob.rescale, C=prob.C, scale=scale,
+                          n_samples=n_samples)
 
 
 def map_coverage(log: RobotLog, pmap: ProbabilityMap) -> Coverage:

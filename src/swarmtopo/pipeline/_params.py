@@ -29,6 +29,9 @@ _FLAT: dict[str, tuple[str, str]] = {
     "delta_min": ("topology", "delta_min"),
     "delta_max": ("topology", "delta_max"),
     "gvd_method": ("gvd", "method"),
+    "roadmap": ("gvd", "roadmap"),
+    "robot_radius": ("gvd", "robot_radius"),
+    "min_obstacle_area": ("gvd", "min_obstacle_area"),
     "ph_backend": ("topology", "backend"),
     "n_bootstrap": ("confidence", "n_bootstrap"),
     "confidence": ("confidence", "confidence"),
@@ -58,7 +61,8 @@ class BuildParams:
     topology : TopologyParams
         The persistent homology: the filtration range and the cubical backend.
     gvd : GvdParams
-        The wave propagation (AGVD) method.
+        The wave propagation (AGVD) method, the roadmap (``"corridors"`` or the paper's
+        ``"gvd"``), the robot radius and the speck area of occupancy builds.
     score : {"evidence", "paper"}
         ``"evidence"`` (default): per-robot score tiles, coverage, significant persistent
         features with a bootstrap over robots, the three-state map and a roadmap that keeps out
@@ -70,7 +74,8 @@ class BuildParams:
 
     Flat names (``summary.json`` "parameters", experiment files): ``resolution``, ``rescale``,
     ``quantile``, ``C``, ``support_sigmas``, ``truncate``, ``delta_min``, ``delta_max``,
-    ``gvd_method``, ``ph_backend``, ``score``, ``n_bootstrap``, ``confidence`` (the verdict's
+    ``gvd_method``, ``roadmap``, ``robot_radius`` (m), ``min_obstacle_area`` (m^2, None: the
+    default of the map's resolution), ``ph_backend``, ``score``, ``n_bootstrap``, ``confidence`` (the verdict's
     threshold), ``confidence_level`` (the significance level of features and of the explored
     test) and ``bootstrap_seed``.
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -16,7 +17,7 @@ from ..segmentation import Segmentation
 from ..topology import Barcode
 from ._params import BuildParams
 
-__all__ = ["VERDICTS", "Assessment", "MapResult", "ObstacleReport", "obstacle_reports"]
+__all__ = ["VERDICTS", "Assessment", "MapResult", "ObstacleReport", "domain_path", "obstacle_reports"]
 
 #: The verdicts of a build: the count's confidence reaches the threshold and nothing large is
 #: unexplored; it does not; or the build has no confidence model (the paper's score, occupancy).
@@ -152,6 +153,23 @@ def obstacle_reports(labels: np.ndarray, grid: Grid, confidences: dict[int, floa
                                 None if confidences is None else float(conf[i])) for i in range(1, n + 1))
 
 
+def domain_path(domain: Domain | None) -> str | None:
+    """The domain's file as an absolute path (``summary.json`` ``domain_path``); None for a preset or no file.
+
+    An output folder can then be evaluated from any working directory.
+
+    Examples
+    --------
+    >>> domain_path(Domain("arena", 1.5, 2.1, source="preset:arena")) is None
+    True
+    >>> Path(domain_path(Domain("lab", 1.0, 1.0, source="lab.yaml"))).is_absolute()
+    True
+    """
+    if domain is None or not domain.source or domain.source.startswith("preset:"):
+        return None
+    return str(Path(domain.source).expanduser().resolve())
+
+
 @dataclass(frozen=True, eq=False)
 class MapResult:
     """Everything one build produced.
@@ -228,6 +246,7 @@ class MapResult:
             "parameters": self.params.flat(),
             "timings_s": {k: round(v, 6) for k, v in self.timings.items()},
             "domain": None if self.domain is None else self.domain.to_dict(),
+            "domain_path": domain_path(self.domain),
             "warnings": list(self.warnings),
             **self.extra,
         }

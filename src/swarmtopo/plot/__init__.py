@@ -11,6 +11,7 @@ backend has been chosen), so importing swarmtopo never pulls in a GUI toolkit.
 - the map's trust (``_trust``): :func:`plot_coverage` (the coverage map) and :func:`plot_state`
   (the three-state map: free, obstacle, unknown);
 - figure files (``_figures``): :func:`write_build_figures` (one build's ``figures/``),
+  :func:`truth_figure` (the AGVD beside the true GVD) and :func:`true_occupancy`,
   :func:`plot_success_rate` and :func:`write_success_figure` (an experiment's sweep of robots);
 - plumbing (``_base``): :func:`pyplot`, :func:`new_axes`, :func:`figure_format`,
   :func:`save_figure`.
@@ -18,7 +19,7 @@ backend has been chosen), so importing swarmtopo never pulls in a GUI toolkit.
 
 from ._barcode import plot_barcode
 from ._base import OBSTACLE_COLOUR, figure_format, new_axes, pyplot, save_figure
-from ._figures import plot_success_rate, write_build_figures, write_success_figure
+from ._figures import plot_success_rate, true_occupancy, truth_figure, write_build_figures, write_success_figure
 from ._maps import plot_agvd, plot_domain, plot_filtration, plot_log, plot_probability, plot_segmentation, plot_wave_stage
 from ._topomap import plot_topomap
 from ._trust import STATE_COLOURS, plot_coverage, plot_state
@@ -42,6 +43,8 @@ __all__ = [
     "plot_wave_stage",
     "pyplot",
     "save_figure",
+    "true_occupancy",
+    "truth_figure",
     "write_build_figures",
     "write_success_figure",
 ]

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from .._io import atomic_path
 from ..errors import ParameterError
@@ -14,10 +17,47 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["OBSTACLE_COLOUR", "figure_format", "new_axes", "pyplot", "save_figure"]
+__all__ = ["MAX_DISPLAY_PIXELS", "OBSTACLE_COLOUR", "display_raster", "figure_format", "new_axes", "pyplot",
+           "save_figure"]
 
 #: Fill colour of obstacles in every map figure.
 OBSTACLE_COLOUR = "#4a7bd0"
+#: Rasters longer than this are reduced before drawing: a map panel is about 800 pixels wide, and
+#: matplotlib would otherwise resample (and copy to RGBA floats) every cell of a 4000^2 map.
+MAX_DISPLAY_PIXELS = 1000
+
+
+def display_raster(a: np.ndarray, how: str = "pick", *, max_pixels: int = MAX_DISPLAY_PIXELS) -> np.ndarray:
+    """`a` (ny, nx) reduced by an integer factor k so that no side exceeds `max_pixels` (unchanged if it fits).
+
+    ``how``: ``"pick"`` keeps one cell per k x k block (labels), ``"any"`` keeps a block's
+    maximum (thin masks such as the AGVD stay visible), ``"mean"`` averages it (probabilities;
+    NaN-aware). The drawn extent stays the grid's: blocks at the far edges may be partial.
+
+    Examples
+    --------
+    >>> a = np.zeros((5, 7), bool); a[4, 6] = True
+    >>> display_raster(a, "any", max_pixels=4).astype(int).tolist()
+    [[0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 1]]
+    >>> display_raster(np.arange(6.0).reshape(2, 3), "mean", max_pixels=2).tolist()
+    [[2.0, 3.5]]
+    """
+    ny, nx = a.shape
+    k = -(-max(ny, nx) // max_pixels)
+    if k <= 1:
+        return a
+    if how == "pick":
+        return a[::k, ::k]  # the same ceil(n / k) blocks as "any" and "mean"
+    my, mx = -(-ny // k), -(-nx // k)
+    if how == "any":
+        pad = np.zeros((my * k, mx * k), dtype=a.dtype)
+        pad[:ny, :nx] = a
+        return pad.reshape(my, k, mx, k).max(axis=(1, 3))  # type: ignore[no-any-return]
+    pad_f = np.full((my * k, mx * k), np.nan)
+    pad_f[:ny, :nx] = a
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # an all-NaN block stays NaN
+        return np.nanmean(pad_f.reshape(my, k, mx, k), axis=(1, 3))  # type: ignore[no-any-return]
 
 
 def pyplot() -> ModuleType:

@@ -6,8 +6,14 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
+from .._digital import interior_components
+from ..domain import rasterize
+from ..grid import Grid
+from ..gvd import reference_gvd
 from ._barcode import plot_barcode
-from ._base import new_axes, pyplot, save_figure
+from ._base import MAX_DISPLAY_PIXELS, display_raster, new_axes, pyplot, save_figure
 from ._maps import plot_agvd, plot_probability, plot_segmentation
 from ._trust import plot_coverage, plot_state
 
@@ -16,7 +22,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from ..pipeline import MapResult
 
-__all__ = ["plot_success_rate", "write_build_figures", "write_success_figure"]
+__all__ = ["plot_success_rate", "true_occupancy", "write_build_figures", "write_success_figure"]
 
 
 def write_build_figures(result: MapResult, fig_dir: str | Path) -> list[Path]:
@@ -31,15 +37,20 @@ def write_build_figures(result: MapResult, fig_dir: str | Path) -> list[Path]:
     Returns
     -------
     list of Path
-        ``p_free.png``, ``barcode.png`` (not for an occupancy build), ``segmentation.png``,
-        ``agvd.png``, when the build knows its domain ``agvd_truth.png``, and, for a build from a
-        log, ``coverage.png`` and ``state.png`` (the three-state map with each obstacle's
-        confidence).
+        ``p_free.png``, ``barcode.png`` (not for an occupancy build), ``segmentation.png`` (with
+        the true outlines when the truth is known), ``agvd.png``, when the build knows its domain
+        ``agvd_truth.png`` (the built AGVD and the true GVD side by side, both over the true
+        obstacles), and, for a build from a log, ``coverage.png`` and ``state.png`` (the
+        three-state map with each obstacle's confidence).
+
+    Every raster is drawn as an image, reduced to at most
+    :data:`~swarmtopo.plot._base.MAX_DISPLAY_PIXELS` a side, so big maps stay cheap.
     """
     plt = pyplot()
     fig_dir = Path(fig_dir)
     fig_dir.mkdir(parents=True, exist_ok=True)
     written = []
+    truth = true_occupancy(result)
     fig, ax = plt.subplots(figsize=(6, 6), constrained_layout=True)
     plot_probability(result.p_free, result.grid, ax)
     written.append(save_figure(fig, fig_dir / "p_free.png"))
@@ -48,21 +59,54 @@ def write_build_figures(result: MapResult, fig_dir: str | Path) -> list[Path]:
         bc = result.barcode
         plot_barcode(bc.to_list(), ax, delta_min=bc.delta_min, delta_max=bc.delta_max, delta_opt=bc.delta_opt)
         written.append(save_figure(fig, fig_dir / "barcode.png"))
-    fig, ax = plt.subplots(figsize=(6, 6), constrained_layout=True)
-    plot_segmentation(result.segmentation.labels, result.grid, ax, boundary=result.segmentation.boundary)
+    fig, ax = plt.subplots(figsize=(7.6, 6), constrained_layout=True)
+    plot_segmentation(result.segmentation.labels, result.grid, ax, boundary=result.segmentation.boundary,
+                      truth=truth if result.source == "log" else None)
     written.append(save_figure(fig, fig_dir / "segmentation.png"))
     fig, ax = plt.subplots(figsize=(6, 6), constrained_layout=True)
     plot_agvd(result.agvd.mask, result.grid, ax, obstacles=result.segmentation.labels,
               title="AGVD over the segmented obstacles")
     written.append(save_figure(fig, fig_dir / "agvd.png"))
-    if result.domain is not None:
-        fig, ax = plt.subplots(figsize=(6, 6), constrained_layout=True)
-        plot_agvd(result.agvd.mask, result.grid, ax, domain=result.domain,
-                  title="AGVD over the ground-truth obstacles")
-        written.append(save_figure(fig, fig_dir / "agvd_truth.png"))
+    if truth is not None:
+        written.append(save_figure(truth_figure(result.agvd.mask, truth, result.grid), fig_dir / "agvd_truth.png"))
     if result.source == "log":
         written += _trust_figures(result, fig_dir)
     return written
+
+
+def true_occupancy(result: MapResult) -> np.ndarray | None:
+    """The true occupancy (ny, nx) bool on the build's grid: the input map of an occupancy build,
+    the rasterised domain of a log build (None when the domain is unknown)."""
+    if result.source == "occupancy":
+        return np.asarray(result.p_free <= 0.0)
+    if result.domain is None:
+        return None
+    occ = rasterize(result.domain, result.grid.resolution).occupied
+    return occ if occ.shape == result.grid.shape else None
+
+
+def truth_figure(agvd: np.ndarray, truth: np.ndarray, grid: Grid) -> Any:
+    """Two panels over the true obstacles: the built AGVD, and the true GVD (exact distance transform).
+
+    On a big map the true GVD is that of the truth reduced to the figure's pixels (each block
+    occupied when any of its cells is), which is what the panel can show anyway; the title
+    says so.
+    """
+    shown = display_raster(truth, "any")
+    k = -(-max(truth.shape) // MAX_DISPLAY_PIXELS)
+    coarse = grid if k <= 1 else Grid(grid.resolution * k, grid.origin, shown.shape)
+    true_gvd = reference_gvd(interior_components(shown)[0], coarse)
+    aspect = truth.shape[0] / max(truth.shape[1], 1)
+    fig, (left, right) = pyplot().subplots(1, 2, figsize=(11, min(9.0, max(3.0, 5.0 * aspect + 1.0))),
+                                           constrained_layout=True)
+    plot_agvd(agvd, grid, left, truth=truth, title="built roadmap (AGVD)")
+    note = "" if k <= 1 else f", at {k}x{k}-cell blocks"
+    plot_agvd(true_gvd, coarse, right, truth=shown, colour="#d62728",
+              title=f"true GVD of the true obstacles{note}")
+    right.set_xlim(grid.extent[0], grid.extent[1])
+    right.set_ylim(grid.extent[2], grid.extent[3])
+    fig.suptitle("the roadmap against the ground truth (true obstacles in blue)")
+    return fig
 
 
 def _trust_figures(result: MapResult, fig_dir: Path) -> list[Path]:

@@ -10,17 +10,20 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from scipy import ndimage
 
 from .. import plot
-from ..domain import Domain
+from ..domain import Domain, rasterize
+from ..errors import SwarmtopoError
 from ..grid import Grid
 from ..logs import RobotLog
 from ..outputs import STATE_UNKNOWN
+from ..topomap import PlanResult, TopoMap
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-__all__ = ["ReportFigure", "report_figures"]
+__all__ = ["ReportFigure", "example_plan", "report_figures"]
 
 _DPI = 100
 
@@ -91,10 +94,10 @@ def _wave_levels(distance: np.ndarray) -> list[float]:
 
 
 def _trajectories_figure(log: RobotLog, domain: Domain | None) -> ReportFigure:
-    fig, ax = _subplots()
+    fig, ax = _subplots(figsize=(7.6, 6))
     plot.plot_log(log, domain, ax, n_robots=4)
     return ReportFigure("trajectories", "Robot trajectories",
-                        f"Estimated (solid) and true (dashed) paths of the first robots of {log.n_robots}, "
+                        f"Estimated (solid) and true (dashed) paths of 4 robots spread over the {log.n_robots}, "
                         f"with 2-sigma covariance ellipses showing the growing odometry uncertainty.", _png(fig))
 
 
@@ -102,7 +105,7 @@ def _probability_figure(p_free: np.ndarray, grid: Grid) -> ReportFigure:
     fig, ax = _subplots()
     plot.plot_probability(p_free, grid, ax)
     return ReportFigure("p_free", "Probability that each cell is free (Fig. 5)",
-                        "Filled contours of p_free over the grid; low values (dark) are taken for obstacles.",
+                        "p_free over the grid in bands of 0.09; low values (dark) are taken for obstacles.",
                         _png(fig))
 
 
@@ -133,12 +136,15 @@ def _homology_figures(summary: Mapping[str, Any], p_free: np.ndarray, grid: Grid
     return [filtration, barcode]
 
 
-def _segmentation_figure(obstacles: np.ndarray, grid: Grid, boundary: np.ndarray | None) -> ReportFigure:
-    fig, ax = _subplots()
-    plot.plot_segmentation(obstacles, grid, ax, boundary=None if boundary is None else np.asarray(boundary))
+def _segmentation_figure(obstacles: np.ndarray, grid: Grid, boundary: np.ndarray | None,
+                         domain: Domain | None) -> ReportFigure:
+    fig, ax = _subplots(figsize=(7.6, 6))
+    plot.plot_segmentation(obstacles, grid, ax, boundary=None if boundary is None else np.asarray(boundary),
+                           truth=domain)
+    truth = " The true obstacles are outlined in red." if domain is not None else ""
     return ReportFigure("segmentation", "Segmented obstacles (Fig. 7)",
                         "One colour per segmented obstacle, boundaries in black, wall-attached "
-                        "low-probability cells in grey.", _png(fig))
+                        "low-probability cells in grey." + truth, _png(fig))
 
 
 def _wave_figure(maps: Mapping[str, np.ndarray], grid: Grid, obstacles: np.ndarray,
@@ -161,7 +167,20 @@ def _wave_figure(maps: Mapping[str, np.ndarray], grid: Grid, obstacles: np.ndarr
                         "black, segmented obstacles in blue.", _png(fig))
 
 
+def _true_occupancy(domain: Domain, grid: Grid) -> np.ndarray | None:
+    """The true occupancy of `domain` on the map's grid (None when the grids differ)."""
+    occ = rasterize(domain, grid.resolution)
+    return occ.occupied if occ.grid.shape == grid.shape else None
+
+
 def _agvd_figure(agvd: np.ndarray, grid: Grid, obstacles: np.ndarray, domain: Domain | None) -> ReportFigure:
+    truth = None if domain is None else _true_occupancy(domain, grid)
+    if truth is not None:
+        fig = plot.truth_figure(agvd, truth, grid)
+        fig.set_dpi(_DPI)
+        return ReportFigure("agvd", "Topological map against the true GVD (Fig. 4)",
+                            "The built roadmap (AGVD, black, left) and the true GVD of the true obstacles "
+                            "(exact distance transform, red, right), both over the true obstacles (blue).", _png(fig))
     fig, ax = _subplots()
     if domain is not None:
         plot.plot_agvd(agvd, grid, ax, domain=domain, title="AGVD over the true map")
@@ -170,6 +189,60 @@ def _agvd_figure(agvd: np.ndarray, grid: Grid, obstacles: np.ndarray, domain: Do
         plot.plot_agvd(agvd, grid, ax, obstacles=obstacles, title="AGVD over the segmented obstacles")
         caption = "The topological map (AGVD, black) over the segmented obstacles (the true map is not known)."
     return ReportFigure("agvd", "Topological map (Fig. 4)", caption, _png(fig))
+
+
+def _corner_cell(free: np.ndarray, grid: Grid, corner: tuple[float, float]) -> tuple[float, float] | None:
+    """The centre of the free cell nearest `corner` (metres), or None without free cells."""
+    iy, ix = np.nonzero(free)
+    if iy.size == 0:
+        return None
+    xs, ys = grid.x_centers[ix], grid.y_centers[iy]
+    i = int(np.argmin((xs - corner[0]) ** 2 + (ys - corner[1]) ** 2))
+    return float(xs[i]), float(ys[i])
+
+
+def example_plan(topomap: TopoMap, maps: Mapping[str, np.ndarray], grid: Grid, *, k: int = 2) -> PlanResult | None:
+    """Up to `k` paths between free cells near opposite corners of the map (a tenth of the map in
+    from them, and 3 cells clear of obstacles, walls and unknown space), lower-left to
+    upper-right, else lower-right to upper-left; None when neither pair can be planned."""
+    free = ndimage.binary_erosion(~topomap.blocked, iterations=3, border_value=0)
+    if not free.any():
+        free = ~topomap.blocked
+    x0, x1, y0, y1 = grid.extent
+    dx, dy = 0.1 * (x1 - x0), 0.1 * (y1 - y0)
+    x0, x1, y0, y1 = x0 + dx, x1 - dx, y0 + dy, y1 - dy
+    for a, b in (((x0, y0), (x1, y1)), ((x1, y0), (x0, y1))):
+        start, goal = _corner_cell(free, grid, a), _corner_cell(free, grid, b)
+        if start is None or goal is None or start == goal:
+            continue
+        try:
+            return topomap.plan(start, goal, k=k)
+        except SwarmtopoError:  # not joined (another free region, unknown space): try the other corners
+            continue
+    return None
+
+
+def _roadmap_figure(maps: Mapping[str, np.ndarray], grid: Grid, obstacles: np.ndarray,
+                    agvd: np.ndarray) -> ReportFigure:
+    """The roadmap graph with its nodes and an example plan (start and goal marked)."""
+    state = maps.get("state")
+    tm = TopoMap.from_arrays(agvd, obstacles, grid, p_free=np.asarray(maps["p_free"], dtype=np.float64),
+                             state=None if state is None else np.asarray(state))
+    plan = example_plan(tm, maps, grid)
+    fig, ax = _subplots(figsize=(6.4, 7))
+    plot.plot_topomap(tm, paths=() if plan is None else plan.paths, ax=ax)
+    g = tm.graph
+    text = (f"The roadmap as a graph: {g.number_of_nodes()} nodes (junctions and ends, grey dots) and "
+            f"{g.number_of_edges()} edges along the AGVD, over the segmented obstacles (blue).")
+    if plan is not None:
+        p = plan.paths[0]
+        text += (f" Example plan from ({p.polyline[0, 0]:.2f}, {p.polyline[0, 1]:.2f}) m (start) to "
+                 f"({p.polyline[-1, 0]:.2f}, {p.polyline[-1, 1]:.2f}) m (goal): {len(plan.paths)} path(s) in "
+                 f"distinct homotopy classes, the shortest {p.length:.2f} m with clearance {p.min_clearance:.3f} m "
+                 "(swarmtopo plan OUT --start X Y --goal X Y --k 2).")
+    else:
+        text += " No example plan: no two opposite corners of the map are joined by free space."
+    return ReportFigure("roadmap", "Roadmap graph and an example plan", text, _png(fig))
 
 
 def _coverage_figure(coverage: np.ndarray, grid: Grid, summary: Mapping[str, Any]) -> ReportFigure:
@@ -229,11 +302,12 @@ def report_figures(summary: Mapping[str, Any], maps: Mapping[str, np.ndarray], *
     if "coverage" in maps and summary.get("source", "log") == "log":
         figs.append(_coverage_figure(np.asarray(maps["coverage"], dtype=np.float64), grid, summary))
     figs += _homology_figures(summary, p_free, grid)
-    figs.append(_segmentation_figure(obstacles, grid, maps.get("boundary")))
+    figs.append(_segmentation_figure(obstacles, grid, maps.get("boundary"), domain))
     if "state" in maps:
         figs.append(_state_figure(np.asarray(maps["state"]), grid, summary))
     wave = _wave_figure(maps, grid, obstacles, agvd)
     if wave is not None:
         figs.append(wave)
     figs.append(_agvd_figure(agvd, grid, obstacles, domain))
+    figs.append(_roadmap_figure(maps, grid, obstacles, agvd))
     return figs

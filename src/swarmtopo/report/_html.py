@@ -108,8 +108,19 @@ def parameters_section(summary: Mapping[str, Any]) -> str:
     parts.append(f"<div><h3>Run</h3>{kv_table(other)}</div>")
     timings = summary.get("timings_s") or {}
     if timings:
-        parts.append(f"<div><h3>Timings [s]</h3>{kv_table(timings)}</div>")
+        parts.append(f"<div><h3>Timings [s]</h3>{kv_table(timings)}{_compile_note(summary)}</div>")
     return f"<div class=cols>{''.join(parts)}</div>"
+
+
+def _compile_note(summary: Mapping[str, Any]) -> str:
+    """Under the stage timings: they leave out numba's compile time, given apart when there was any."""
+    compile_s = summary.get("compile_s")
+    if compile_s is None:
+        return ""
+    if float(compile_s) >= 0.05:
+        return (f"<p class=muted>Stage times without numba's compile time ({float(compile_s):.1f} s on this run: "
+                "the kernels compile once after an install and are cached).</p>")
+    return "<p class=muted>Stage times without numba's compile time (none on this run: cached kernels).</p>"
 
 
 def _verdict_class(verdict: Any) -> str:

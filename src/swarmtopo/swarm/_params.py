@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
+from .._gate import MAX_RECORDS, MAX_ROBOT_STEPS
 from .._validate import check_int, check_number
 from ..errors import ParameterError
 
@@ -193,6 +194,22 @@ class SimulationParams:
         _check_multiple(self, "record_interval")
         if self.compass_interval is not None and self.compass_interval > self.dt:
             _check_multiple(self, "compass_interval")  # at most every step: a shorter interval reads every step
+        self._check_size()
+
+    def _check_size(self) -> None:
+        """The run is bounded: at most MAX_ROBOT_STEPS robot-steps and MAX_RECORDS records."""
+        robots = min(self.n_robots, MAX_ROBOT_STEPS + 1)  # an int of 400 digits is no float
+        steps = self.duration / self.dt * robots
+        if not math.isfinite(steps) or steps > MAX_ROBOT_STEPS * (1 + _MULTIPLE_RTOL) + robots:
+            raise ParameterError(
+                f"SimulationParams: expected at most {MAX_ROBOT_STEPS:.0e} robot-steps (n_robots x duration / dt), got "
+                f"{robots} x {self.duration!r} / {self.dt!r} = {steps:.3g}; use a larger dt, a shorter "
+                f"duration or fewer robots")
+        records = self.n_records * self.n_robots
+        if records > MAX_RECORDS:
+            raise ParameterError(
+                f"SimulationParams: expected at most {MAX_RECORDS} records (n_robots x duration / record_interval), "
+                f"got {records}; use a longer record_interval, a shorter duration or fewer robots")
 
     # ------------------------------------------------------------------ derived values
 

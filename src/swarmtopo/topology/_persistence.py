@@ -12,7 +12,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .._validate import check_bool, check_int
-from ..errors import TopologyError
+from ..errors import ParameterError, TopologyError
 from ._barcode import Barcode, _make_barcode
 from ._filtration import cell_values, entry_values
 from ._params import TopologyParams, check_backend, check_delta_range
@@ -58,7 +58,11 @@ def _located_pairs_cripser(values: np.ndarray, n_threads: int) -> tuple[Pairs, n
 
 
 def _pairs_gudhi(values: np.ndarray) -> Pairs:
-    import gudhi  # heavy (~0.15 s to import) and only one backend runs: loaded when used
+    try:
+        import gudhi  # optional (the [gudhi] extra), heavy, and only one backend runs: loaded when used
+    except ImportError as err:
+        raise ParameterError("backend: expected 'cripser', or 'gudhi' with gudhi installed "
+                             "(pip install 'swarmtopo[gudhi]'), got 'gudhi' without it") from err
 
     cc = gudhi.CubicalComplex(top_dimensional_cells=np.ascontiguousarray(values, dtype=np.float64))
     cc.compute_persistence(homology_coeff_field=2, min_persistence=0.0)

@@ -172,7 +172,8 @@ def _split(h: nx.MultiGraph, attach: dict[str, Item], field: ClearanceField, w: 
 
 def plan_paths(field: ClearanceField, free: FreeSpace, roadmap: Roadmap, rays: Rays,
                start: Any, goal: Any, *, k: int = 1, clearance_weight: float = 0.0, connect: Connect = "retract",
-               max_candidates: int | None = None, unknown: np.ndarray | None = None) -> PlanResult:
+               max_candidates: int | None = None, unknown: np.ndarray | None = None,
+               robot_radius: float = 0.0) -> PlanResult:
     """Plan up to `k` paths in distinct homotopy classes (see the module docstring).
 
     Parameters
@@ -190,6 +191,9 @@ def plan_paths(field: ClearanceField, free: FreeSpace, roadmap: Roadmap, rays: R
     connect : {"retract", "shortest"}, optional
     max_candidates : int, optional
         Bound on the candidate paths examined (default ``max(20, 10 k)``).
+    robot_radius : float, optional
+        Metres (default 0): a start or goal whose cell centre is closer than this to an obstacle
+        is refused (`free` is then expected to block every such cell).
     unknown : (ny, nx) ndarray of bool, optional
         The unknown cells (blocked in `field` and `free`): a start or goal there is refused
         with a message saying so.
@@ -207,7 +211,7 @@ def plan_paths(field: ClearanceField, free: FreeSpace, roadmap: Roadmap, rays: R
         Bad `k`, `clearance_weight`, `connect` or `max_candidates`.
     """
     w, cap = check_options(k, clearance_weight, connect, max_candidates)
-    att = attach_ends(field, free, roadmap, start, goal, connect, unknown=unknown)
+    att = attach_ends(field, free, roadmap, start, goal, connect, unknown=unknown, robot_radius=robot_radius)
     h, ns, ng = search_graph(roadmap, att, field, w)
     conn_cost = sum((polyline_length(np.asarray(c)) + w * field.integrals(c)[1] for c in (att.conn_s, att.conn_g)), 0.0)
     try:
@@ -263,11 +267,17 @@ class Attachment:
 
 
 def attach_ends(field: ClearanceField, free: FreeSpace, roadmap: Roadmap, start: Any, goal: Any,
-                connect: str, *, unknown: np.ndarray | None = None) -> Attachment:
+                connect: str, *, unknown: np.ndarray | None = None, robot_radius: float = 0.0) -> Attachment:
     """Phases 1-2: check both points and join them to one roadmap component, or PlanningError."""
     s = _check_point("start", start, field, unknown)
     g = _check_point("goal", goal, field, unknown)
     cs, cg = _cell_of(s, field), _cell_of(g, field)
+    if robot_radius > 0:
+        for name, c, p in (("start", cs, s), ("goal", cg, g)):
+            clearance = float(field.centres().ravel()[c])
+            if clearance < robot_radius:
+                raise PlanningError(f"{name} ({p[0]:g}, {p[1]:g}): its cell is {clearance:.3g} m from the nearest "
+                                    f"obstacle, closer than the robot radius {robot_radius:g} m")
     if free.component[cs] != free.component[cg]:
         raise PlanningError(f"goal ({g[0]:g}, {g[1]:g}) is unreachable from start ({s[0]:g}, {s[1]:g}): they lie in "
                             "different connected parts of the free space")

@@ -20,7 +20,7 @@ import networkx as nx
 from ..errors import ParameterError
 from ._edit import dissolvable, dissolve, relabel, set_kinds
 
-__all__ = ["prune", "spurs"]
+__all__ = ["prune", "restrict_clearance", "spurs"]
 
 
 def spurs(g: nx.MultiGraph) -> list[tuple[int, int, int]]:
@@ -92,6 +92,56 @@ def prune(g: nx.MultiGraph, *, min_length: float = 0.0, corner_spurs: bool = Tru
         out.remove_node(tip)
         if dissolvable(out, other):
             dissolve(out, other)
+    out.graph["pruned_cells"] = pruned
+    set_kinds(out)
+    return relabel(out)
+
+
+def restrict_clearance(g: nx.MultiGraph, robot_radius: float) -> nx.MultiGraph:
+    """Keep only the edges a robot of `robot_radius` metres fits along.
+
+    Every edge whose ``min_clearance`` is below the radius is removed (its cells go to
+    ``pruned_cells``), a node left without edges (that had some) goes with it, and a node left
+    with two edge ends is dissolved, so the graph keeps its normal form. The graph attribute
+    ``robot_radius`` records the radius.
+
+    Parameters
+    ----------
+    g : networkx.MultiGraph
+        A roadmap graph (not modified).
+    robot_radius : float
+        Metres, >= 0 (0 keeps every edge).
+
+    Returns
+    -------
+    networkx.MultiGraph
+        A new graph, nodes renumbered ``0..V-1``.
+
+    Raises
+    ------
+    ParameterError
+        A negative or non-finite radius.
+    """
+    r = float(robot_radius)
+    if not (r >= 0 and r < float("inf")):
+        raise ParameterError(f"robot_radius: expected a non-negative number of metres, got {robot_radius!r}")
+    out = g.copy()
+    out.graph = dict(g.graph)
+    out.graph["robot_radius"] = r
+    pruned = [list(c) for c in g.graph.get("pruned_cells", [])]
+    narrow = [(u, v, k) for u, v, k, d in out.edges(keys=True, data=True) if d["min_clearance"] < r]
+    ends = {n for u, v, _ in narrow for n in (u, v)}
+    for u, v, k in narrow:
+        pruned += [list(c) for c in out.edges[u, v, k]["cells"]]
+        out.remove_edge(u, v, k)
+    for n in sorted(ends):
+        if n not in out:
+            continue
+        if out.degree(n) == 0:
+            pruned += [list(c) for c in out.nodes[n]["cells"]]
+            out.remove_node(n)
+        elif dissolvable(out, n):
+            dissolve(out, n)
     out.graph["pruned_cells"] = pruned
     set_kinds(out)
     return relabel(out)

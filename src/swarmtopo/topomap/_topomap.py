@@ -13,11 +13,12 @@ from ..grid import Grid
 from ..gvd import blocked_sites
 from ..outputs import load_maps, load_summary
 from ._clearance import ClearanceField
-from ._export import FILE_NAMES, read_graph, write_graph_files
+from ._export import FILE_NAMES, obstacle_polygons, read_graph, write_graph_files
 from ._graph import blocked_cells, build_graph, check_state
 from ._homotopy import Rays, obstacle_rays
 from ._plan import Connect, PlanResult, plan_paths
 from ._prune import prune as prune_graph
+from ._prune import restrict_clearance
 from ._roadmap import FreeSpace, Roadmap
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -103,7 +104,7 @@ class TopoMap:
     @classmethod
     def from_arrays(cls, agvd: np.ndarray, obstacles: np.ndarray, grid: Grid, *, p_free: np.ndarray | None = None,
                     prune: bool = True, min_length: float = 0.0, state: np.ndarray | None = None,
-                    clearance_margin_m: float = 0.0) -> TopoMap:
+                    clearance_margin_m: float = 0.0, robot_radius: float = 0.0) -> TopoMap:
         """Build the roadmap of an AGVD cell set.
 
         Parameters
@@ -122,6 +123,10 @@ class TopoMap:
         clearance_margin_m : float, optional
             Subtracted from the graph's reported clearances (see
             :func:`~swarmtopo.topomap.build_graph`); default 0.
+        robot_radius : float, optional
+            Metres (default 0): edges whose minimum clearance is below it are dropped
+            (:func:`~swarmtopo.topomap._prune.restrict_clearance`), so planning and the exported
+            graph only offer what a robot of that radius fits through.
 
         Returns
         -------
@@ -132,6 +137,8 @@ class TopoMap:
         g = build_graph(agvd, obstacles, grid, clearance=field, state=st, clearance_margin_m=clearance_margin_m)
         if prune:
             g = prune_graph(g, min_length=min_length)
+        if robot_radius > 0:
+            g = restrict_clearance(g, robot_radius)
         tm = cls(g, grid=grid, obstacles=obstacles, p_free=p_free, agvd=agvd, state=st)
         tm._field = field
         return tm
@@ -141,11 +148,12 @@ class TopoMap:
                     clearance_margin_m: float = 0.0) -> TopoMap:
         """The roadmap of a :class:`~swarmtopo.pipeline.MapResult` (see :meth:`from_arrays`).
 
-        The segmentation's ``state`` is used, so unknown cells are blocked.
+        The segmentation's ``state`` is used, so unknown cells are blocked, and the build's
+        ``robot_radius`` (``result.params.gvd.robot_radius``) drops the edges too narrow for it.
         """
         return cls.from_arrays(result.agvd.mask, result.segmentation.labels, result.grid, p_free=result.p_free,
                                prune=prune, min_length=min_length, state=result.segmentation.state,
-                               clearance_margin_m=clearance_margin_m)
+                               clearance_margin_m=clearance_margin_m, robot_radius=result.params.gvd.robot_radius)
 
     @classmethod
     def load(cls, out_dir: str | Path) -> TopoMap:
@@ -210,9 +218,18 @@ class TopoMap:
         """Number of interior obstacles N_O."""
         return int(max(0, self.obstacles.max(initial=0)))
 
+    @property
+    def robot_radius(self) -> float:
+        """The robot radius the roadmap was restricted to (graph attribute ``robot_radius``; 0 if none)."""
+        return float(self.graph.graph.get("robot_radius", 0.0))
+
     def _free_space(self) -> FreeSpace:
+        """Grid moves for planning: through free cells whose centre has at least the robot radius."""
         if self._free is None:
-            self._free = FreeSpace(self.blocked, self.grid)
+            blocked = self.blocked
+            if self.robot_radius > 0:
+                blocked = blocked | (self.clearance.centres() < self.robot_radius)
+            self._free = FreeSpace(blocked, self.grid)
         return self._free
 
     def _roadmap(self, min_clearance: float) -> Roadmap:
@@ -255,13 +272,16 @@ class TopoMap:
         ------
         PlanningError
             Non-finite coordinates, a start or goal outside the map, in unknown space (the
-            message says so) or inside an obstacle, or a goal unreachable from the start.
+            message says so), inside an obstacle or, on a roadmap restricted to a robot radius
+            (:attr:`robot_radius`), closer than that to one, or a goal unreachable from the start.
         ParameterError
             Bad `k`, `clearance_weight`, `connect`, `min_clearance` or `max_candidates`.
 
         Notes
         -----
-        See :mod:`swarmtopo.topomap._plan` for the algorithm.
+        See :mod:`swarmtopo.topomap._plan` for the algorithm. With a robot radius ``r > 0``
+        the connectors from the start and the goal move only through cells whose centre has a
+        clearance of at least ``r``, and the roadmap has only edges of clearance at least ``r``.
         """
         mc = float(min_clearance)
         if not (mc >= 0 and np.isfinite(mc)):
@@ -270,13 +290,13 @@ class TopoMap:
         unknown = self.unknown
         return plan_paths(self.clearance, self._free_space(), roadmap, self.rays, start, goal, k=k,
                           clearance_weight=clearance_weight, connect=connect, max_candidates=max_candidates,
-                          unknown=unknown if unknown.any() else None)
+                          unknown=unknown if unknown.any() else None, robot_radius=self.robot_radius)
 
     # ------------------------------------------------------------------ output
 
     def write(self, out_dir: str | Path) -> list[Path]:
-        """Write ``topomap.graphml``, ``topomap.json`` and ``topomap.geojson`` into `out_dir`."""
-        return write_graph_files(self.graph, out_dir)
+        """Write ``topomap.graphml``, ``topomap.json`` and ``topomap.geojson`` (with the obstacles) into `out_dir`."""
+        return write_graph_files(self.graph, out_dir, obstacles=obstacle_polygons(self.obstacles, self.grid))
 
 
 def write_topomap(result: MapResult, out_dir: str | Path, *, clearance_margin_m: float = 0.0) -> list[Path]:

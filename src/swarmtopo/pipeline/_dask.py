@@ -1,0 +1,174 @@
+"""The probability map on Dask: records partitioned by robot group and time, one score tile per
+partition, the tiles summed in a tree; persistent homology and the AGVD stay local.
+
+Dask and distributed are optional (extra ``dask``) and imported only when a cluster is used.
+"""
+
+from __future__ import annotations
+
+import operator
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._validate import check_int
+from ..domain import Domain, domain_grid
+from ..errors import ParameterError
+from ..grid import Grid
+from ..logs import RobotLog
+from ..probability import ScoreTiles
+from ..probability._records import accumulate_score, prepare_records
+from ._incremental import GROUPS, build_from_tiles
+from ._outside import check_outside
+from ._params import BuildParams
+from ._result import MapResult
+
+__all__ = ["DEFAULT_PARTITION_RECORDS", "DaskPlan", "dask_build_map", "dask_score_tiles", "open_client",
+           "partition_records"]
+
+#: Records per partition (one task, one tile) unless told otherwise.
+DEFAULT_PARTITION_RECORDS = 200_000
+
+
+@dataclass(frozen=True)
+class DaskPlan:
+    """How the records are cut: ``parts[j] = (group, start, stop)`` over the log's order (robot-major).
+
+    Each group's records (its robots in increasing id order, each in time order, as
+    :func:`~swarmtopo.probability.robot_score_tiles` accumulates them) are cut into consecutive
+    runs of at most ``size`` records: partitions by robot group and time.
+    """
+
+    order: np.ndarray
+    parts: tuple[tuple[int, int, int], ...]
+    n_groups: int
+    robots: np.ndarray
+    group_of_robot: np.ndarray
+
+
+def partition_records(log: RobotLog, *, size: int = DEFAULT_PARTITION_RECORDS, groups: int = GROUPS,
+                      paper: bool = False) -> DaskPlan:
+    """Cut `log`'s records into partitions of at most `size` records by robot group and time.
+
+    With ``paper=True`` there is one group (the paper's score needs only the total).
+
+    Examples
+    --------
+    >>> log = RobotLog(np.array([0, 0, 1, 1, 1]), np.arange(5.0), np.zeros((5, 2)), np.zeros((5, 2, 2)))
+    >>> partition_records(log, size=2).parts
+    ((0, 0, 2), (1, 2, 4), (1, 4, 5))
+    """
+    size = check_int(size, "size", low=1)
+    robots, index = np.unique(log.robot, return_inverse=True)
+    G = 1 if paper else min(int(robots.size), groups)
+    group_of_robot = np.arange(robots.size, dtype=np.int64) % G
+    group = group_of_robot[index.ravel()]
+    order = np.argsort(group, kind="stable")  # by group, keeping the log's order (robot, then time) inside
+    counts = np.bincount(group, minlength=G)
+    bounds = np.concatenate(([0], np.cumsum(counts)))
+    parts = tuple((g, int(a), int(min(a + size, bounds[g + 1])))
+                  for g in range(G) for a in range(int(bounds[g]), int(bounds[g + 1]), size))
+    return DaskPlan(order, parts, G, robots.astype(np.int64), group_of_robot)
+
+
+def _partition_tile(mean: np.ndarray, cov: np.ndarray, grid: Grid, support_sigmas: float,
+                    truncate: bool) -> np.ndarray:
+    """One partition's Eq. 2 score tile, (ny, nx) float64 (runs on a worker)."""
+    rec = prepare_records(mean, cov, grid, support_sigmas=support_sigmas, truncate=truncate)
+    tile = np.zeros(grid.shape, dtype=np.float64)
+    accumulate_score(rec, np.arange(mean.shape[0]), tile)
+    return tile
+
+
+def _tree_sum(client: Any, futures: list[Any]) -> Any:
+    """Pairwise sums of `futures` (in order) until one is left; a worker holds at most three tiles."""
+    while len(futures) > 1:
+        pairs = [client.submit(operator.add, futures[i], futures[i + 1], pure=False)
+                 for i in range(0, len(futures) - 1, 2)]
+        futures = pairs + ([futures[-1]] if len(futures) % 2 else [])
+    return futures[0]
+
+
+def dask_score_tiles(log: RobotLog, grid: Grid, params: BuildParams, client: Any, *,
+                     size: int = DEFAULT_PARTITION_RECORDS) -> ScoreTiles:
+    """The score tiles of `log` computed on a Dask cluster (`client`: a ``distributed.Client``).
+
+    Equal to :func:`~swarmtopo.probability.robot_score_tiles` to about 1e-15 relative (the
+    partitions of a group are summed in a tree instead of in one running sum; bitwise when each
+    group is one partition). With ``params.score == "paper"`` there is a single tile, the total.
+    """
+    prob = params.probability
+    prepare_records(log.mean, log.cov, grid, support_sigmas=prob.support_sigmas, truncate=prob.truncate)  # checks
+    plan = partition_records(log, size=size, paper=params.score == "paper")
+    mean, cov = log.mean[plan.order], log.cov[plan.order]
+    by_group: list[list[Any]] = [[] for _ in range(plan.n_groups)]
+    for g, a, b in plan.parts:
+        by_group[g].append(client.submit(_partition_tile, mean[a:b], cov[a:b], grid, prob.support_sigmas,
+                                         prob.truncate, pure=False))
+    totals = [_tree_sum(client, parts) for parts in by_group]
+    tiles = np.stack(client.gather(totals)) if totals else np.zeros((0, *grid.shape))
+    group_of_robot = plan.group_of_robot if params.score != "paper" else np.zeros(plan.robots.size, dtype=np.int64)
+    for arr in (tiles, group_of_robot, plan.robots):
+        arr.flags.writeable = False
+    return ScoreTiles(tiles=tiles, group_of_robot=group_of_robot, robots=plan.robots)
+
+
+def open_client(scheduler: str, *, n_workers: int = 2, processes: bool = True) -> Any:
+    """A ``distributed.Client``: ``"auto"`` starts a ``LocalCluster`` of `n_workers` single-threaded
+    workers; anything else is a scheduler address (``tcp://host:8786``)."""
+    import distributed  # optional dependency (extra "dask"), loaded only when a cluster is used
+
+    if not isinstance(scheduler, str) or not scheduler:
+        raise ParameterError(f"--dask: expected a scheduler address or 'auto', got {scheduler!r}")
+    if scheduler == "auto":
+        cluster = distributed.LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=processes,
+                                           dashboard_address=":0")  # type: ignore[no-untyped-call]
+        return distributed.Client(cluster)  # type: ignore[no-untyped-call]
+    try:
+        return distributed.Client(scheduler, timeout=30)  # type: ignore[no-untyped-call]
+    except OSError as err:
+        raise ParameterError(f"--dask: cannot reach the scheduler at {scheduler}: {err}") from err
+
+
+def dask_build_map(log: RobotLog, domain: Domain, params: BuildParams | None = None, *, client: Any = None,
+                   scheduler: str = "auto", size: int = DEFAULT_PARTITION_RECORDS,
+                   clip_outside: bool = False) -> MapResult:
+    """:func:`~swarmtopo.pipeline.build_map` with the probability map on Dask.
+
+    Parameters
+    ----------
+    log, domain, params
+        As for :func:`~swarmtopo.pipeline.build_map`.
+    client : distributed.Client, optional, keyword-only
+        The cluster to use; if None, :func:`open_client` of `scheduler` (closed afterwards).
+    scheduler : str, keyword-only
+        ``"auto"`` (a local cluster of two workers) or a scheduler address.
+    size : int, keyword-only
+        Records per partition (default 200,000).
+    clip_outside : bool, keyword-only
+        As for :func:`~swarmtopo.pipeline.build_map` (the outside-domain gate runs first).
+
+    Returns
+    -------
+    MapResult
+        Equal to the local build to 1e-12 (the score to about 1e-15 relative); every stage after
+        the score runs here.
+    """
+    clipped = check_outside(log, domain, clip_outside=clip_outside)  # the gate of build_map
+    params = BuildParams() if params is None else params
+    grid = domain_grid(domain, params.resolution)
+    own = client is None
+    client = open_client(scheduler) if own else client
+    try:
+        t0 = time.perf_counter()
+        tiles = dask_score_tiles(log, grid, params, client, size=size)
+        tiles_s = time.perf_counter() - t0
+    finally:
+        if own:
+            cluster = getattr(client, "cluster", None)
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    return build_from_tiles(log, domain, grid, params, tiles, tiles_s=tiles_s, clipped=clipped)
