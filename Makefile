@@ -25,7 +25,7 @@ demo: $(DEMO_STAMP)
 	$(BIN)/swarmtopo report out/demo
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks scripts
+	$(BIN)/ruff check src tests benchmarks scripts fuzz
 	$(BIN)/mypy
 
 test: lint
@@ -52,12 +52,16 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_incremental.py
 	$(BIN)/python benchmarks/bench_server.py --minutes 0.5
 	$(BIN)/python benchmarks/bench_dask.py
+	PYTHONPATH=tests $(BIN)/python benchmarks/bench_csv.py
+	$(BIN)/python benchmarks/bench_occupancy.py
+	$(BIN)/python benchmarks/bench_export.py
+	$(BIN)/python benchmarks/bench_figures.py
 
 # The README's results, on held-out seeds (development used seeds 0-99); about 30 minutes on 2 cores.
 reproduce: $(STAMP)
 	$(BIN)/python scripts/reproduction_table.py --seeds 1000:1025
 	$(BIN)/python scripts/reproduce.py --seeds 1000:1005 --readme README.md
-	$(BIN)/python scripts/regimes.py --seeds 2000:2200 -o out/regimes
+	$(BIN)/python scripts/regimes.py --seeds 3000:3200 -o out/regimes
 
 clean:
 	rm -rf out .pytest_cache

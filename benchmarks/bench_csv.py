@@ -5,7 +5,8 @@ The log is written by :func:`swarmtopo.logs.write_log` (``%.17g`` floats, with t
 positions), the layout every simulated log has. The baseline is 0.2's line-by-line reader,
 kept in ``tests/_reference/csv_reader.py``; both readers return the same log bit for bit
 (checked here too). The first call of the new reader compiles its kernel (or loads it from
-numba's cache); it is timed apart.
+numba's cache); it is timed apart. The new reader parses the block in one chunk a numba thread
+(``NUMBA_NUM_THREADS`` sets how many); the old one is single-threaded.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from _reference.csv_reader import read_csv as baseline_read_csv
@@ -63,7 +65,7 @@ def main() -> None:
         size = path.stat().st_size / 1e6
     rows = len(new)
     print(f"CSV reader, {rows} rows ({size:.1f} MB), {platform.processor() or platform.machine()}, "
-          f"best of {args.repeat}")
+          f"best of {args.repeat}, {numba.get_num_threads()} numba threads")
     print(f"  swarmtopo 0.2 (line by line):   {t_old:7.3f} s  {rows / t_old:12,.0f} rows/s")
     print(f"  this version (compiled kernel): {t_new:7.3f} s  {rows / t_new:12,.0f} rows/s  "
           f"({t_old / t_new:.1f}x; first call {first:.2f} s with compiling or loading the kernel)")

@@ -61,7 +61,14 @@ def main(one_input: Callable[[bytes], None], seeds: Sequence[bytes]) -> None:
         corpus.mkdir(exist_ok=True)
         for k, seed in enumerate(seeds):
             (corpus / f"seed{k}").write_bytes(seed)
+        # coverage feedback: instrument the bytecode of everything loaded (swarmtopo, yaml, PIL, numpy's
+        # Python layer); without it libFuzzer mutates blind and keeps no corpus. The seeds run first, so
+        # that numba compiles its kernels from the original bytecode (numba cannot type the probes)
+        for seed in seeds:
+            one_input(seed)
+        atheris.instrument_all()
         atheris.Setup([sys.argv[0], f"-max_total_time={int(seconds)}", "-rss_limit_mb=1024", "-timeout=10",
+                       f"-artifact_prefix={os.environ.get('FUZZ_ARTIFACTS', str(WORK))}/",
                        str(corpus)], one_input)
         atheris.Fuzz()
         return

@@ -7,6 +7,7 @@ cleanly when the folder is absent.
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -71,3 +72,18 @@ def _segment_reference(domain, a, b):
         else:
             hit |= shapely.intersects(o.geometry, lines)
     return inside & ~hit
+
+
+#: Names of a headless-capable Chromium on PATH, in the order tried.
+CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
+
+
+@pytest.fixture(scope="session")
+def browser_paths() -> tuple[str, str]:
+    """``(chromium, chromedriver)`` on PATH for the headless browser tests (skips when absent)."""
+    chromium = next((p for p in map(shutil.which, CHROMIUM_NAMES) if p), None)
+    driver = shutil.which("chromedriver")
+    if chromium is None or driver is None:
+        pytest.skip(f"headless browser test needs chromium and chromedriver (found chromium={chromium}, "
+                    f"chromedriver={driver}); .ci/run installs them")
+    return chromium, driver

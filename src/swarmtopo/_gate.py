@@ -32,6 +32,7 @@ import json
 import math
 import os
 import stat
+import tokenize
 import zipfile
 import zlib
 from collections.abc import Iterable, Iterator, Mapping
@@ -344,12 +345,13 @@ def _member_header(zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> tuple[tuple[in
     """Shape, dtype and header length of an ``.npy`` member, from its header only."""
     with zf.open(info) as f:
         version = np.lib.format.read_magic(f)
-        if version == (1, 0):
-            shape, _fortran, dtype = np.lib.format.read_array_header_1_0(f)
-        elif version in ((2, 0), (3, 0)):
-            shape, _fortran, dtype = np.lib.format.read_array_header_2_0(f)
-        else:
+        if version not in ((1, 0), (2, 0), (3, 0)):
             raise ValueError(f"unsupported .npy version {version}")
+        read = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+        try:  # numpy reads the header's dict with tokenize and literal_eval, which raise their own errors
+            shape, _fortran, dtype = read(f)
+        except (SyntaxError, tokenize.TokenError, TypeError, RecursionError, MemoryError) as err:
+            raise ValueError(f"malformed .npy header of member {info.filename!r} ({type(err).__name__})") from None
         return tuple(int(n) for n in shape), np.dtype(dtype), f.tell()
 
 

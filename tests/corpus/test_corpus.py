@@ -147,6 +147,23 @@ def test_an_npz_member_declaring_1e12_elements(tmp_path, capsys):
     assert_refused(["build", path, "--domain", "square-1", "-o", tmp_path / "o"], capsys, "expected at most")
 
 
+def _raw_npy(header: bytes) -> bytes:
+    """A version-1.0 ``.npy`` member whose header is these bytes, padded as numpy pads it."""
+    text = header + b" " * (64 - (10 + len(header) + 1) % 64) + b"\n"
+    return b"\x93NUMPY\x01\x00" + len(text).to_bytes(2, "little") + text + b"\0" * 24
+
+
+# numpy parses the header's dict with tokenize and literal_eval: an unclosed bracket (tokenize's
+# TokenError, found by the atheris fuzzer), deep nesting, a dict that is no header, not Python
+@pytest.mark.parametrize("header", [b"{'descr': '<f8', 'fortran_order': False, 'shape': (3,",
+                                    b"{'descr': '<f8', 'fortran_order': False, 'shape': " + b"(" * 3000,
+                                    b"{'descr': 3, 'fortran_order': False, 'shape': (3,), }",
+                                    b"\x00\xff not python"])
+def test_malformed_npy_headers(tmp_path, header, capsys):
+    path = npz_file(tmp_path / "log.npz", [(f"{c}.npy", _raw_npy(header)) for c in HEADER.split(",")])
+    assert_refused(["build", path, "--domain", "square-1", "-o", tmp_path / "o"], capsys, "log.npz")
+
+
 def test_a_small_npz_declaring_2gib(tmp_path, folder, capsys):
     head = npy_bytes({"descr": "<f8", "fortran_order": False, "shape": (2**14, 2**14)}, b"\0" * 1024)
     npz_file(folder / "maps.npz", [("p_free.npy", head)])

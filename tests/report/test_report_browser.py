@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
 import tempfile
 from pathlib import Path
 
@@ -19,7 +18,6 @@ from swarmtopo.logs import RobotLog, write_log
 from swarmtopo.report import render_report, write_report
 
 H = 0.04
-CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 
 
 def _make_out(out: Path, *, with_log: bool = True) -> Path:
@@ -136,18 +134,9 @@ def test_report_evaluation_that_is_not_an_object_names_the_file(tmp_path, capsys
 # --------------------------------------------------------------------------- in the browser
 
 
-def _browser() -> tuple[str, str]:
-    chromium = next((p for p in map(shutil.which, CHROMIUM_NAMES) if p), None)
-    driver = shutil.which("chromedriver")
-    if chromium is None or driver is None:
-        pytest.skip(f"headless browser test needs chromium and chromedriver (found chromium={chromium}, "
-                    f"chromedriver={driver}); .ci/run installs them")
-    return chromium, driver
-
-
 @pytest.mark.browser
-def test_report_renders_in_headless_chromium(report_page, tmp_path):
-    chromium, driver_path = _browser()
+def test_report_renders_in_headless_chromium(browser_paths, report_page, tmp_path):
+    chromium, driver_path = browser_paths
     webdriver = pytest.importorskip("selenium.webdriver")
     from selenium.webdriver.chrome.service import Service
 

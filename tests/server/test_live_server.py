@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import socket
 import subprocess
@@ -23,7 +22,6 @@ from swarmtopo.server import RecordStore
 
 httpx = pytest.importorskip("httpx")
 
-CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 
 
 def _free_port() -> int:
@@ -120,18 +118,9 @@ def test_replay_cli_then_kill_9_and_restart(server, log, tmp_path):
     assert done.returncode == 0 and "0 accepted" in done.stdout
 
 
-def _browser() -> tuple[str, str]:
-    chromium = next((p for p in map(shutil.which, CHROMIUM_NAMES) if p), None)
-    driver = shutil.which("chromedriver")
-    if chromium is None or driver is None:
-        pytest.skip(f"headless browser test needs chromium and chromedriver (found chromium={chromium}, "
-                    f"chromedriver={driver})")
-    return chromium, driver
-
-
 @pytest.mark.browser
-def test_live_page_loads_and_updates_after_a_post(server, log, tmp_path):
-    chromium, driver_path = _browser()
+def test_live_page_loads_and_updates_after_a_post(browser_paths, server, log, tmp_path):
+    chromium, driver_path = browser_paths
     webdriver = pytest.importorskip("selenium.webdriver")
     from selenium.webdriver.chrome.service import Service
 

@@ -54,9 +54,12 @@ def read_csv(path: Path) -> RobotLog:
     data = read_bytes(path, limit=MAX_LOG_BYTES, what="robot log", error=LogFormatError)
     if data.startswith(b"\xef\xbb\xbf"):  # a leading BOM (Excel) is not part of the header
         data = data[3:]
-    if b"\r" in data:  # universal newlines, as text mode reads them
-        data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
-    table, pos = _head(data, path)
+    head = _head(data, path)
+    if head is None:  # a carriage return before the data: universal newlines for the whole file
+        data = _newlines(data)
+        head = _head(data, path)
+        assert head is not None
+    table, pos = head
     header = table.header
     if header is None:
         raise LogFormatError(f"{path}: empty log: expected a header line {','.join(REQUIRED_COLUMNS)}")
@@ -66,6 +69,8 @@ def read_csv(path: Path) -> RobotLog:
                              f"expected {','.join(REQUIRED_COLUMNS)}, got {_shorten(','.join(header))}")
     wanted = [c for c in (*REQUIRED_COLUMNS, *TRUE_COLUMNS) if c in header]
     parsed = parse_block(data, len(header), [header.index(c) for c in wanted], offset=pos, max_rows=MAX_RECORDS)
+    if parsed is None and b"\r" in data:  # the fast path takes no carriage return; the head has none
+        data = _newlines(data)
     body = _Body(data, pos)
     if parsed is not None and len(parsed[1]):
         cols = {c: parsed[0][j] for j, c in enumerate(wanted)}
@@ -85,6 +90,11 @@ def read_csv(path: Path) -> RobotLog:
     return from_columns(cols, table.metadata, str(path), locate)
 
 
+def _newlines(data: bytes) -> bytes:
+    """Universal newlines, as text mode reads them: ``\\r\\n`` and ``\\r`` become ``\\n``."""
+    return data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
+
+
 def _shorten(text: str, limit: int = 200) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
@@ -101,13 +111,19 @@ def _split(line: str) -> list[str]:
     return [f.strip() for f in next(csv.reader([line], skipinitialspace=True))]
 
 
-def _head(data: bytes, path: Path) -> tuple[_Table, int]:
-    """The metadata comment and the header; where the line after the header starts."""
+def _head(data: bytes, path: Path) -> tuple[_Table, int] | None:
+    """The metadata comment and the header; where the line after the header starts.
+
+    None when a line up to the header holds a carriage return (read it again with universal
+    newlines: the file is not scanned for one before, the fast path refuses one after).
+    """
     table = _Table()
     pos, lineno = 0, 0
     while pos < len(data):
         end = data.find(b"\n", pos)
         end = len(data) if end < 0 else end
+        if data.find(b"\r", pos, end) >= 0:
+            return None
         lineno += 1
         stripped = _decode(data[pos:end], path, lineno).strip()
         pos = end + 1
