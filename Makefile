@@ -53,7 +53,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_server.py --minutes 0.5
 	$(BIN)/python benchmarks/bench_dask.py
 	PYTHONPATH=tests $(BIN)/python benchmarks/bench_csv.py
-	$(BIN)/python benchmarks/bench_occupancy.py
+	PYTHONPATH=tests $(BIN)/python benchmarks/bench_occupancy.py
 	$(BIN)/python benchmarks/bench_export.py
 	$(BIN)/python benchmarks/bench_figures.py
 

@@ -7,11 +7,9 @@ safe loader with a depth limit and a budget on the alias-expanded size); :func:`
 depth limit); :func:`check_image` (the header's dimensions against the cell budget before
 decoding); :func:`read_npz` (every member checked from its ``.npy`` header before it is read:
 real numbers only, declared sizes within limits, no duplicate, a plausible compression ratio);
-:func:`check_cells` (the one budget on every grid, ``--max-cells``, default
-:data:`DEFAULT_MAX_CELLS`, set for a block with :func:`cell_budget`).
+:func:`check_cells` (the one budget on every grid, ``--max-cells``, default :data:`DEFAULT_MAX_CELLS`, set with :func:`cell_budget`).
 
-Messages have the form ``"FILE: expected X, got Y"`` and never quote more than a short prefix of
-what arrived.
+Messages have the form ``"FILE: expected X, got Y"`` and never quote more than a short prefix of what arrived.
 
 Examples
 --------
@@ -270,6 +268,8 @@ def load_yaml(text: str, *, path: str | os.PathLike[str], loader: type[BudgetLoa
         raise error(f"{path}:{where} malformed YAML: {problem[:200]}") from None
     except RecursionError:
         raise error(f"{path}: malformed YAML: nested too deeply") from None
+    except (OverflowError, ValueError) as err:  # PyYAML's own slips: chr() of a \U escape beyond U+10FFFF
+        raise error(f"{path}: malformed YAML: {' '.join(str(err).split())[:200]}") from None
 
 
 # --------------------------------------------------------------------------- JSON

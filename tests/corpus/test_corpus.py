@@ -109,6 +109,15 @@ def test_billion_laughs_in_an_experiment(tmp_path, capsys):
     assert_refused(["experiment", tmp_path / "exp.yaml", "--dry-run"], capsys, "alias")
 
 
+def test_a_unicode_escape_beyond_u10ffff_in_yaml(tmp_path, capsys):
+    # PyYAML's scanner calls chr() on the escape and raises OverflowError (found by the atheris fuzzer)
+    text = 'name: "\\U7FFFFFFF"\nwidth: 1\nheight: 1\n'
+    (tmp_path / "dom.yaml").write_text(text)
+    (tmp_path / "exp.yaml").write_text(text.replace("width", "robots"))
+    assert_refused(["simulate", tmp_path / "dom.yaml", "-o", tmp_path / "log.npz"], capsys, "dom.yaml", "malformed YAML")
+    assert_refused(["experiment", tmp_path / "exp.yaml", "--dry-run"], capsys, "exp.yaml", "malformed YAML")
+
+
 def test_deep_yaml_and_json(tmp_path, folder, capsys):
     (tmp_path / "deep.yaml").write_text("width: " + "[" * 5000 + "]" * 5000 + "\n")
     assert_refused(["build", good_log(tmp_path / "g.csv"), "--domain", tmp_path / "deep.yaml", "-o", tmp_path / "o"],
