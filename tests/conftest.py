@@ -8,6 +8,7 @@ cleanly when the folder is absent.
 from __future__ import annotations
 
 import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -87,3 +88,32 @@ def browser_paths() -> tuple[str, str]:
         pytest.skip(f"headless browser test needs chromium and chromedriver (found chromium={chromium}, "
                     f"chromedriver={driver}); .ci/run installs them")
     return chromium, driver
+
+
+@pytest.fixture
+def headless_chrome(browser_paths, tmp_path):
+    """``open()`` a selenium Chrome driver on a headless Chromium (own profile, browser console logs kept).
+
+    Every driver opened is quit at the end of the test.
+    """
+    webdriver = pytest.importorskip("selenium.webdriver")
+    from selenium.webdriver.chrome.service import Service  # selenium is optional (skipped without it)
+
+    chromium, driver_path = browser_paths
+    drivers = []
+
+    def open_driver() -> object:
+        opts = webdriver.ChromeOptions()
+        opts.binary_location = chromium
+        profile = tempfile.mkdtemp(prefix="chromium-profile-", dir=tmp_path)
+        for arg in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                    "--disable-dev-shm-usage", f"--user-data-dir={profile}", "--window-size=1200,900"):
+            opts.add_argument(arg)
+        opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+        drivers.append(webdriver.Chrome(service=Service(driver_path), options=opts))
+        return drivers[-1]
+
+    yield open_driver
+    for driver in drivers:
+        driver.quit()

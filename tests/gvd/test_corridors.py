@@ -12,6 +12,7 @@ import pytest
 from _gvd_helpers import CROSS, MAPS, SQUARE, edt_nearest_sites, segment
 from scipy import ndimage
 
+from _reference.corridors import corridor_axis
 from swarmtopo.errors import ParameterError
 from swarmtopo.grid import Grid
 from swarmtopo.gvd import betti_numbers, wave_propagation
@@ -135,22 +136,6 @@ def test_the_roadmap_is_reached_along_increasing_clearance(occ):
 # --------------------------------------------------------------------------- corridors and dead ends
 
 
-def _corridor_axis(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Test-side corridor axis (>= 120 degrees at the cell, 8-neighbours) and clearance (cells)."""
-    pad = np.pad(obs != 0, 1, constant_values=True)
-    d, (fy, fx) = ndimage.distance_transform_edt(~pad, return_indices=True)
-    yy, xx = np.mgrid[0:pad.shape[0], 0:pad.shape[1]]
-    uy, ux = fy - yy, fx - xx
-    axis = np.zeros(pad.shape, dtype=bool)
-    for dy, dx in RING:
-        vy = np.roll(fy, (-dy, -dx), (0, 1)) - yy
-        vx = np.roll(fx, (-dy, -dx), (0, 1)) - xx
-        with np.errstate(invalid="ignore", divide="ignore"):
-            c = (uy * vy + ux * vx) / (np.hypot(uy, ux) * np.hypot(vy, vx))
-        axis |= ~pad & (c <= -0.5 + 1e-12)
-    return axis[1:-1, 1:-1], d[1:-1, 1:-1]
-
-
 def test_a_comb_of_wall_attached_teeth_gets_a_branch_into_every_bay():
     """Teeth hanging from the north wall: one site with the walls, yet each bay between two teeth
     (a dead end lined by one obstacle on both sides) has its axis on the roadmap."""
@@ -159,7 +144,7 @@ def test_a_comb_of_wall_attached_teeth_gets_a_branch_into_every_bay():
         occ[25:, x0:x0 + 4] = True
     obs, agvd = _corridors(occ)
     assert obs.max(initial=0) == 0  # no interior obstacle: the paper's GVD has no edge in a bay
-    axis, clr = _corridor_axis(obs)
+    axis, clr = corridor_axis(obs)
     dm = ndimage.distance_transform_edt(~agvd.mask)
     bays = axis & (clr >= 1.5)
     assert bays[30:, :].any()

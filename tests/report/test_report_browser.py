@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import re
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -135,38 +134,22 @@ def test_report_evaluation_that_is_not_an_object_names_the_file(tmp_path, capsys
 
 
 @pytest.mark.browser
-def test_report_renders_in_headless_chromium(browser_paths, report_page, tmp_path):
-    chromium, driver_path = browser_paths
-    webdriver = pytest.importorskip("selenium.webdriver")
-    from selenium.webdriver.chrome.service import Service
-
+def test_report_renders_in_headless_chromium(headless_chrome, report_page, tmp_path):
     page = report_page
-
-    opts = webdriver.ChromeOptions()
-    opts.binary_location = chromium
-    profile = tempfile.mkdtemp(prefix="chromium-profile-", dir=tmp_path)
-    for arg in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                "--disable-dev-shm-usage", f"--user-data-dir={profile}", "--window-size=1200,900"):
-        opts.add_argument(arg)
-    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    driver = webdriver.Chrome(service=Service(driver_path), options=opts)
-    try:
-        driver.get(page.resolve().as_uri())
-        assert driver.title == "swarmtopo report: square-3"
-        images = driver.execute_script(
-            "return Array.from(document.images).map(i => [i.alt, i.complete, i.naturalWidth, i.naturalHeight]);")
-        assert len(images) == 8
-        for alt, complete, width, height in images:
-            assert complete and width > 0 and height > 0, f"image {alt!r} did not load"
-        logs = driver.get_log("browser")
-        errors = [e for e in logs if e.get("level") == "SEVERE"]
-        assert not errors, f"console errors: {errors}"
-        height = int(driver.execute_script("return document.body.scrollHeight"))
-        driver.set_window_size(1200, min(max(height, 900), 8000))
-        shot = tmp_path / "report.png"
-        assert driver.save_screenshot(str(shot))
-    finally:
-        driver.quit()
+    driver = headless_chrome()
+    driver.get(page.resolve().as_uri())
+    assert driver.title == "swarmtopo report: square-3"
+    images = driver.execute_script(
+        "return Array.from(document.images).map(i => [i.alt, i.complete, i.naturalWidth, i.naturalHeight]);")
+    assert len(images) == 8
+    for alt, complete, width, height in images:
+        assert complete and width > 0 and height > 0, f"image {alt!r} did not load"
+    logs = driver.get_log("browser")
+    errors = [e for e in logs if e.get("level") == "SEVERE"]
+    assert not errors, f"console errors: {errors}"
+    height = int(driver.execute_script("return document.body.scrollHeight"))
+    driver.set_window_size(1200, min(max(height, 900), 8000))
+    shot = tmp_path / "report.png"
+    assert driver.save_screenshot(str(shot))
     data = shot.read_bytes()
     assert len(data) > 10_000 and data[:8] == b"\x89PNG\r\n\x1a\n"

@@ -9,7 +9,6 @@ import signal
 import socket
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -119,48 +118,33 @@ def test_replay_cli_then_kill_9_and_restart(server, log, tmp_path):
 
 
 @pytest.mark.browser
-def test_live_page_loads_and_updates_after_a_post(browser_paths, server, log, tmp_path):
-    chromium, driver_path = browser_paths
-    webdriver = pytest.importorskip("selenium.webdriver")
-    from selenium.webdriver.chrome.service import Service
-
+def test_live_page_loads_and_updates_after_a_post(headless_chrome, server, log, tmp_path):
     rows = records(log)
     half = len(rows) // 2
     assert _post(server, rows[:half]).status_code == 200
     server.wait_map(half)
-    opts = webdriver.ChromeOptions()
-    opts.binary_location = chromium
-    profile = tempfile.mkdtemp(prefix="chromium-profile-", dir=tmp_path)
-    for arg in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                "--disable-dev-shm-usage", f"--user-data-dir={profile}", "--window-size=1200,900"):
-        opts.add_argument(arg)
-    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    driver = webdriver.Chrome(service=Service(driver_path), options=opts)
-    try:
-        driver.get(server.url + "/")
-        assert driver.title == "swarmtopo live map"
+    driver = headless_chrome()
+    driver.get(server.url + "/")
+    assert driver.title == "swarmtopo live map"
 
-        def wait_for(records: int, timeout: float = 30.0) -> str:
-            deadline = time.monotonic() + timeout
-            while time.monotonic() < deadline:
-                shown = driver.execute_script("return document.body.dataset.records || '0'")
-                if int(shown) >= records:
-                    return str(driver.execute_script("return document.body.dataset.version"))
-                time.sleep(0.2)
-            raise AssertionError(f"page did not show {records} records")
+    def wait_for(records: int, timeout: float = 30.0) -> str:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            shown = driver.execute_script("return document.body.dataset.records || '0'")
+            if int(shown) >= records:
+                return str(driver.execute_script("return document.body.dataset.version"))
+            time.sleep(0.2)
+        raise AssertionError(f"page did not show {records} records")
 
-        first = wait_for(half)
-        size = driver.execute_script("const c = document.getElementById('p_free'); return [c.width, c.height];")
-        assert size[0] > 1 and size[1] > 1
-        rows_shown = driver.execute_script("return document.querySelectorAll('#robots tbody tr').length")
-        assert rows_shown == len(np.unique(log.robot[np.isin(np.arange(len(log)), np.arange(half))]))
-        assert _post(server, rows[half:]).status_code == 200
-        second = wait_for(len(rows))
-        assert second != first
-        verdict = driver.find_element("id", "verdict").text
-        assert verdict.startswith("verdict:")
-        errors = [e for e in driver.get_log("browser") if e.get("level") == "SEVERE"]
-        assert not errors, f"console errors: {errors}"
-    finally:
-        driver.quit()
+    first = wait_for(half)
+    size = driver.execute_script("const c = document.getElementById('p_free'); return [c.width, c.height];")
+    assert size[0] > 1 and size[1] > 1
+    rows_shown = driver.execute_script("return document.querySelectorAll('#robots tbody tr').length")
+    assert rows_shown == len(np.unique(log.robot[np.isin(np.arange(len(log)), np.arange(half))]))
+    assert _post(server, rows[half:]).status_code == 200
+    second = wait_for(len(rows))
+    assert second != first
+    verdict = driver.find_element("id", "verdict").text
+    assert verdict.startswith("verdict:")
+    errors = [e for e in driver.get_log("browser") if e.get("level") == "SEVERE"]
+    assert not errors, f"console errors: {errors}"

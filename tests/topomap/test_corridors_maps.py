@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
+from _reference.corridors import corridor_axis_padded
 from swarmtopo.domain import load_domain, rasterize
 from swarmtopo.errors import ParameterError, PlanningError
 from swarmtopo.gvd import GvdParams
@@ -21,7 +22,6 @@ from swarmtopo.topomap import TopoMap, graph_cells, restrict_clearance
 MAPS = ["movingai-arena", "movingai-lak105d", "movingai-ost003d", "depot"]
 CROSS = ndimage.generate_binary_structure(2, 1)
 SQUARE = ndimage.generate_binary_structure(2, 2)
-RING = [(0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1), (-1, 0), (-1, 1)]
 
 
 @pytest.fixture(scope="module")
@@ -42,17 +42,7 @@ def built(shared_maps_dir):
 
 def _references(obstacles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(corridor axis, GVD, clearance in cells) of a segmented map."""
-    pad = np.pad(obstacles != 0, 1, constant_values=True)
-    d, (fy, fx) = ndimage.distance_transform_edt(~pad, return_indices=True)
-    yy, xx = np.mgrid[0:pad.shape[0], 0:pad.shape[1]]
-    uy, ux = fy - yy, fx - xx
-    axis = np.zeros(pad.shape, dtype=bool)
-    for dy, dx in RING:
-        vy = np.roll(fy, (-dy, -dx), (0, 1)) - yy
-        vx = np.roll(fx, (-dy, -dx), (0, 1)) - xx
-        with np.errstate(invalid="ignore", divide="ignore"):
-            c = (uy * vy + ux * vx) / (np.hypot(uy, ux) * np.hypot(vy, vx))
-        axis |= ~pad & (c <= -0.5 + 1e-12)
+    axis, d, fy, fx, pad = corridor_axis_padded(obstacles)
     site = np.full(pad.shape, -1, dtype=np.int64)
     inner = np.pad(obstacles, 1)
     site[inner > 0] = inner[inner > 0]
