@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from _confidence_helpers import CLEAR, build, synthetic_tiles
@@ -148,10 +150,35 @@ def test_a_hole_at_the_threshold_is_not_confident(clear):
     i = int(np.argmax([f.persistence for f in boot.features]))
     own = feature_threshold(boot.pi_star, boot.sigma_p, arrow=boot.features[i].death_clipped >= 0.9)
     assert abs(boot.features[i].persistence - own) < 0.25 * boot.tau[i]
-    assert 0.2 < boot.q[i] < 0.8
+    if boot.features[i].significant:  # counted: a replicate lifts it above the threshold half the time
+        assert 0.2 < boot.q[i] < 0.8
+    else:  # not counted, but far out of the noise holes' tail: taken for real
+        assert boot.q[i] >= 0.95
     v = verdict(counted_evidence(boot), [], params=PARAMS)
     assert v.confidence < 0.9 and v.verdict == "uncertain"
     assert f"q = {boot.q[i]:.2f}" in v.reason
+
+
+def test_a_faint_hole_that_the_noise_does_not_explain_makes_the_count_uncertain(clear):
+    # a disc at 80 % of the finite-bar threshold: not counted, yet far above every noise hole
+    # (beyond the 95th percentile of their Gumbel tail, fitted here from the top spacings)
+    target = 0.8 * feature_threshold(clear[3].pi_star, clear[3].sigma_p, arrow=False)
+    tiles = synthetic_tiles([(30, 30, 6, depth_at_threshold(target))])
+    p, bc = build(tiles)
+    boot = bootstrap_features(tiles, p, bc, params=PARAMS)
+    i = int(np.argmax([f.persistence for f in boot.features]))
+    assert not boot.features[i].significant
+    noise = np.sort([f.persistence for j, f in enumerate(boot.features) if j != i])[::-1]
+    k = min(10, noise.size - 1)
+    beta = float(np.mean(noise[:k] - noise[k]))
+    mu = float(noise[k]) + beta * math.log(k)
+    x = boot.features[i].persistence
+    assert x > mu + 3 * beta
+    assert boot.q[i] >= math.exp(-math.exp(-(x - mu) / beta)) - 1e-12 >= 0.95
+    v = verdict(counted_evidence(boot), [], params=PARAMS)
+    assert v.n_obstacles == 0 and v.verdict == "uncertain"
+    assert v.distribution.get(1, 0.0) > 0.9
+    assert "candidate at" in v.reason
 
 
 def test_bootstrap_is_deterministic_for_a_seed(clear):
@@ -227,13 +254,16 @@ def test_noise_tail_against_a_gumbel_sample():
     assert far.sum() < 1e-3
 
 
-def test_an_isolated_feature_below_the_threshold_stays_uncertain():
-    # a faint hole standing far out of the noise tail keeps its measurement-model probability
+def test_an_isolated_feature_below_the_threshold_is_taken_for_real():
+    # a faint hole standing far out of the noise tail is taken for real: the noise does not explain it
     x = np.concatenate([np.random.default_rng(1).exponential(0.02, 300), [0.3]])
     mu, beta = noise_tail(x[:-1])
     assert mu + 3 * beta < 0.3
     from swarmtopo.confidence._bootstrap import _feature_q
 
     q = _feature_q(x, np.zeros(x.size, dtype=bool), np.full(x.size, 0.32), np.full(x.size, 0.05), 0.32)
-    assert q[-1] == pytest.approx(detection_probability(np.array([0.3]), pi_star=0.32, tau=np.array([0.05]))[0])
-    assert 0.2 < q[-1] < 0.5 and q[:-1].max() < 0.05
+    measured = detection_probability(np.array([0.3]), pi_star=0.32, tau=np.array([0.05]))[0]
+    unexplained = math.exp(-math.exp(-(0.3 - mu) / beta))  # P(the largest noise hole stays below it)
+    assert 0.2 < measured < 0.5 < 0.95 < unexplained
+    assert q[-1] == pytest.approx(max(measured, unexplained), rel=1e-12)
+    assert q[:-1].max() < 0.05

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from scipy import ndimage
 
 from swarmtopo.domain import domain_grid, load_domain, parse_shapes, rasterize
 from swarmtopo.errors import DomainError
@@ -106,6 +107,20 @@ def polygon_reference(xc, yc, vertices):
         inside[idx] = point_in_closed_polygon(xc[idx], yc[idx], vertices)
         near[idx] = not on_polygon_boundary(xc[idx], yc[idx], vertices)
     return inside, near
+
+
+def distance_to_polygon(xc, yc, vertices):
+    """Euclidean distance from each point to the closed polygon (0 inside), in floats."""
+    vs = np.asarray(vertices, dtype=np.float64)
+    inside = np.zeros(xc.shape, dtype=bool)
+    dist = np.full(xc.shape, np.inf)
+    for (ax, ay), (bx, by) in zip(vs, np.roll(vs, -1, axis=0)):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inside ^= ((ay > yc) != (by > yc)) & (xc < ax + (yc - ay) * (bx - ax) / (by - ay))
+        dx, dy = bx - ax, by - ay
+        s = np.clip(((xc - ax) * dx + (yc - ay) * dy) / (dx * dx + dy * dy), 0.0, 1.0)
+        dist = np.minimum(dist, np.hypot(xc - (ax + s * dx), yc - (ay + s * dy)))
+    return np.where(inside, 0.0, dist)
 
 
 def reference_occupancy(width, height, h, obstacles):
@@ -423,8 +438,39 @@ def test_random_triangles_match_exact_test(case):
     n = expected_cells(1.0, h)
     xc, yc = np.meshgrid(centres(n, h), centres(n, h))
     inside, near = polygon_reference(xc, yc, verts)
-    mismatch = (occ != inside) & ~near
-    assert not mismatch.any(), np.argwhere(mismatch)[:5].tolist()
+    pieces = ndimage.label(inside, structure=ndimage.generate_binary_structure(2, 1))[1]
+    assume(not near.any() or pieces <= 1)
+    if pieces <= 1:  # centre sampling keeps the triangle's topology: it is the rule
+        mismatch = (occ != inside) & ~near
+        assert not mismatch.any(), np.argwhere(mismatch)[:5].tolist()
+        return
+    # a split raster takes the cells the triangle touches: one 4-connected piece holding the
+    # centre-sampled cells, every added cell within half a cell diagonal of the triangle
+    assert ndimage.label(occ, structure=ndimage.generate_binary_structure(2, 1))[1] == 1
+    assert occ[inside].all()
+    added = occ & ~inside
+    assert (distance_to_polygon(xc, yc, verts)[added] <= h * math.sqrt(0.5) + 1e-12).all()
+
+
+def test_a_sharp_tip_split_by_centre_sampling_stays_one_obstacle():
+    # a sliver convex polygon from a regime-sweep domain: at 1 cm its centre-sampled tip cell
+    # touches the rest only at a corner, which made the true map count two obstacles
+    verts = [[0.7542, 0.2465], [0.7725, 0.5349], [0.8206, 0.6741], [0.9403, 0.7466], [1.0161, 0.6236],
+             [1.0244, 0.5430]]
+    h = 0.01
+    xc, yc = np.meshgrid(centres(200, h), centres(200, h))
+    inside, _ = polygon_reference(xc, yc, verts)
+    cross = ndimage.generate_binary_structure(2, 1)
+    assert ndimage.label(inside, structure=cross)[1] > 1  # the case this test is about
+    occ = rasterize(shapes(2.0, 2.0, [{"polygon": verts}]), h).occupied
+    assert ndimage.label(occ, structure=cross)[1] == 1
+    assert occ[inside].all()
+    assert (distance_to_polygon(xc, yc, verts)[occ] <= h * math.sqrt(0.5) + 1e-12).all()
+
+
+def test_an_obstacle_below_the_resolution_stays_out_of_the_raster():
+    occ = rasterize(shapes(1.0, 1.0, [{"rectangle": [0.51, 0.51, 0.54, 0.54]}]), 0.1).occupied
+    assert not occ.any()
 
 
 @settings(max_examples=40, deadline=None)

@@ -119,6 +119,27 @@ def test_the_rasterised_domain_has_the_free_standing_obstacles_as_interior_obsta
         assert truth.n_obstacles == sum(1 for o in d.obstacles if not _attached(o, d))
 
 
+@pytest.mark.parametrize("h", [0.01, 0.02])
+def test_every_free_standing_obstacle_is_one_interior_obstacle_of_the_raster(h):
+    # sharp tips of convex polygons once split into extra one-cell "obstacles" at 1 cm
+    for seed in range(40):
+        d = random_domain(seed)
+        occ = rasterize(d, h)
+        assert ground_truth(occ.occupied, occ.grid).n_obstacles == sum(1 for o in d.obstacles if not _attached(o, d))
+
+
+def test_convex_polygons_are_no_slivers():
+    # reference: the width of the polygon over 3,600 directions (the minimum lies on an edge normal)
+    angles = np.linspace(0.0, np.pi, 3600, endpoint=False)
+    dirs = np.c_[np.cos(angles), np.sin(angles)]
+    widths = []
+    for seed in range(60):
+        for o in random_domain(seed, kinds=("convex",)).obstacles:
+            proj = np.asarray(o.vertices) @ dirs.T
+            widths.append(float((proj.max(axis=0) - proj.min(axis=0)).min()))
+    assert widths and min(widths) >= 0.2 / 2 - 1e-9
+
+
 def test_free_area_is_the_box_minus_the_obstacles():
     d = random_domain(4)
     exact = d.width * d.height - sum(math.pi * o.radius**2 if isinstance(o, Circle) else _exact(o).area

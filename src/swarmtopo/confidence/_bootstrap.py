@@ -34,8 +34,15 @@ are never used.
   over the top ``k`` noise features in proportion to ``exp(x_(i) / beta)`` and each gets
   ``q_i = min(1/2, that share)``; the other noise features get 0. Their Poisson-binomial then
   adds about ``Poisson(Lambda)`` spurious obstacles to the count distribution. A feature below
-  the threshold but above the tail's 95th percentile ``mu + 3 beta`` stands out of the noise (a
-  faint real obstacle, perhaps) and keeps ``Phi((persistence - pi*) / tau)`` when that is larger.
+  the threshold but above the tail's 95th percentile ``mu + 3 beta`` (fitted without the top
+  value) stands out of the noise: a real obstacle that the blur has made faint. The noise model
+  does not explain it, so it is taken for real with the probability ``1 - P(max noise >= x) =
+  exp(-exp(-(x - mu) / beta))`` that the largest noise hole stays below its persistence ``x``
+  (at least 0.95 there), or ``Phi((persistence - pi*) / tau)`` when that is larger. It is not
+  counted (it is below the threshold), so the count that leaves it out becomes unlikely and the
+  verdict says so and where. On development seeds 0-99 of the regime sweep, two of the three
+  runs that were confident and one obstacle short had their missed obstacle as such an outlier
+  (3.3 and 2.8 ``sigma_p``, against noise holes below 1.5 ``sigma_p``).
 
 Standard deviations are population ones (divided by ``B``).
 """
@@ -206,8 +213,13 @@ def _feature_q(pers: np.ndarray, significant: np.ndarray, thresholds: np.ndarray
     tail = noise_exceedance(pers[noise], pi_star=noise_threshold)
     below = np.sort(pers[noise])[::-1]
     mu, beta = noise_tail(below[1:])  # the tail without its top value, which may be the outlier
-    outlier = pers[noise] > mu + 3.0 * beta
-    q[noise] = np.where(outlier, np.maximum(tail, q[noise]), tail)
+    x = pers[noise]
+    outlier = x > mu + 3.0 * beta
+    # 1 - P(the largest noise hole reaches x): the noise model does not explain an outlier, so it
+    # is taken for real with that probability (a count that leaves it out is then unlikely)
+    with np.errstate(over="ignore", invalid="ignore"):
+        unexplained = np.exp(-np.exp(-(x - mu) / beta)) if beta > 0.0 else np.zeros(x.shape)
+    q[noise] = np.where(outlier, np.maximum.reduce([tail, q[noise], unexplained]), tail)
     return q
 
 

@@ -5,6 +5,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
+from scipy import ndimage
+from shapely.geometry.base import BaseGeometry
+
+from .._digital import CROSS
 
 from ..errors import DomainError
 from ..grid import Grid
@@ -60,6 +65,13 @@ def domain_grid(domain: Domain, resolution: float | None = None) -> Grid:
 def rasterize(domain: Domain, resolution: float | None = None) -> OccupancyGrid:
     """Rasterise `domain`: a cell is an obstacle when its centre lies in an obstacle.
 
+    On a shapes domain each obstacle then keeps its topology under the grid's convention
+    (obstacles 4-connected, :mod:`swarmtopo._digital`): an obstacle whose centre-sampled cells
+    fall into several 4-connected pieces (a sharp tip whose cells touch the rest only at a
+    corner, a sliver thinner than a cell) takes every cell its geometry touches instead, so that
+    the raster holds one obstacle for it, not several. An obstacle that covers no cell centre
+    stays below the resolution. A map_server domain keeps its own pixels.
+
     Parameters
     ----------
     domain : Domain
@@ -76,6 +88,25 @@ def rasterize(domain: Domain, resolution: float | None = None) -> OccupancyGrid:
     grid = domain_grid(domain, resolution)
     xc, yc = grid.centers()
     occupied = ~domain.is_free(xc, yc)
+    for obstacle in domain.obstacles:
+        _keep_connected(occupied, obstacle.geometry, grid)
     if occupied.all():
         raise DomainError(f"{domain.source or domain.name}: no free cell at resolution {grid.resolution} m")
     return OccupancyGrid(occupied, grid, domain.name)
+
+
+def _keep_connected(occupied: np.ndarray, geometry: BaseGeometry, grid: Grid) -> None:
+    """Add, in place, the cells `geometry` touches when its centre-sampled cells make several 4-components."""
+    h, (x0, y0) = grid.resolution, grid.origin
+    gx0, gy0, gx1, gy1 = geometry.bounds
+    ix = np.arange(max(int(np.floor((gx0 - x0) / h)), 0), min(int(np.ceil((gx1 - x0) / h)), grid.nx))
+    iy = np.arange(max(int(np.floor((gy0 - y0) / h)), 0), min(int(np.ceil((gy1 - y0) / h)), grid.ny))
+    if ix.size == 0 or iy.size == 0:
+        return
+    xs, ys = np.meshgrid(x0 + h * ix, y0 + h * iy)
+    centred = shapely.intersects_xy(geometry, xs + h / 2, ys + h / 2)
+    if ndimage.label(centred, structure=CROSS)[1] <= 1:
+        return
+    shapely.prepare(geometry)
+    touched = shapely.intersects(geometry, shapely.box(xs, ys, xs + h, ys + h))
+    occupied[iy[0]:iy[-1] + 1, ix[0]:ix[-1] + 1] |= touched

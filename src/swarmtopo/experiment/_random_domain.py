@@ -74,7 +74,7 @@ def random_domain(rng: np.random.Generator | int | None = None, *, width: tuple[
         interior obstacles.
     kinds : sequence of str, optional
         Obstacle kinds drawn uniformly: ``"rectangle"``, ``"circle"``, ``"convex"`` (a convex
-        polygon of 5-8 random vertices) and ``"concave"`` (an L shape, arms 40-60 % of its
+        polygon of 5-8 random vertices, at least ``size[0] / 2`` wide in every direction) and ``"concave"`` (an L shape, arms 40-60 % of its
         shorter side thick and at least ``size[0] / 2``, turned by a multiple of 90 degrees).
     max_tries : int, optional
         Attempts per obstacle (its kind is drawn once, then a new size and position each time).
@@ -234,6 +234,8 @@ class _Placer:
             target = np.array([self._side(), self._side()])
             pts = (pts - lo) / (hi - lo) * target
             lo, hi = np.zeros(2), target
+            if _min_width(pts) < self.size[0] / 2:
+                return None  # a sliver: as thick as an L arm at least
         corner = self._corner(float(hi[0] - lo[0]), float(hi[1] - lo[1]))
         if corner is None:
             return None
@@ -243,6 +245,15 @@ class _Placer:
         if not geom.is_valid or geom.area <= 0:
             return None
         return {"polygon": vertices}, geom
+
+
+def _min_width(pts: np.ndarray) -> float:
+    """Smallest width of the convex polygon with vertices `pts` (n, 2), over the directions
+    normal to its edges (where the minimum of a convex polygon's width lies)."""
+    edges = np.roll(pts, -1, axis=0) - pts
+    normals = np.c_[-edges[:, 1], edges[:, 0]] / np.maximum(np.hypot(edges[:, 0], edges[:, 1]), 1e-300)[:, None]
+    proj = pts @ normals.T  # (vertex, edge)
+    return float((proj.max(axis=0) - proj.min(axis=0)).min())
 
 
 def free_area(domain: Domain) -> float:
