@@ -7,7 +7,8 @@ cells. Timed in the same process after a warm-up (compiled kernels loaded in eve
 - local: :func:`~swarmtopo.probability.robot_score_tiles` (numba, all cores);
 - Dask: :func:`~swarmtopo.pipeline._dask.dask_score_tiles` on a ``LocalCluster`` of
   ``--workers`` single-threaded worker processes (``--scheduler tcp://...`` for a real cluster),
-  partitions of ``--size`` records, tiles summed in a tree.
+  partitions of ``--size`` records, each worker adding its partitions into its own running tile
+  (:func:`~swarmtopo.pipeline._dask.chains`), the client adding the workers' tiles.
 
 Printed: both times and their ratio, the largest difference of the tiles (relative), and each
 worker's resident memory after the run next to the tile size. ``--score paper`` sums every

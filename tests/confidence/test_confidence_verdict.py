@@ -179,3 +179,29 @@ def test_a_noisy_map_is_never_confident():
     assert "too noisy" in noisy.reason and f"{2 * SIGMA_P_CALIBRATED:.3f}" in noisy.reason
     # sigma_p falls as 1/sqrt(records): twice the noise needs four times the data, 300 s more
     assert "about 300 more seconds" in noisy.advice
+
+
+def test_fwhm_per_sigma_is_where_a_gaussian_falls_to_half():
+    from scipy.stats import norm
+
+    from swarmtopo.confidence import FWHM_PER_SIGMA
+
+    assert norm.pdf(FWHM_PER_SIGMA / 2) / norm.pdf(0.0) == pytest.approx(0.5, rel=1e-12)
+
+
+def test_a_blur_wider_than_the_smallest_obstacle_is_never_confident():
+    ev = [obstacle(1, 0.999, area=0.05)]
+    assert verdict(ev, [], blur_fwhm_m=0.3).verdict == "confident"  # at the default 0.3 m: resolved
+    wide = verdict(ev, [], blur_fwhm_m=0.45)
+    assert wide.verdict == "uncertain" and wide.confidence > 0.99 and wide.n_obstacles == 1
+    assert "blur (FWHM 0.45 m)" in wide.reason and "(0.3 m)" in wide.reason
+    # the blur's width goes with the records' standard deviation: (0.45 / 0.3)^2 = 2.25 times smaller covariances
+    assert "2.2 times smaller" in wide.advice or "2.3 times smaller" in wide.advice
+    finer = verdict(ev, [], blur_fwhm_m=0.45, params=ConfidenceParams(smallest_obstacle_m=0.5))
+    assert finer.verdict == "confident"
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.1, float("nan"), "0.3"])
+def test_smallest_obstacle_must_be_a_positive_width(bad):
+    with pytest.raises(ParameterError, match="smallest_obstacle_m"):
+        ConfidenceParams(smallest_obstacle_m=bad)

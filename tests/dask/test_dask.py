@@ -9,7 +9,7 @@ from swarmtopo.domain import domain_grid, load_domain
 from swarmtopo.errors import ParameterError
 from swarmtopo.logs import RobotLog
 from swarmtopo.pipeline import BuildParams, build_map
-from swarmtopo.pipeline._dask import dask_build_map, dask_score_tiles, partition_records
+from swarmtopo.pipeline._dask import chains, dask_build_map, dask_score_tiles, partition_records
 from swarmtopo.probability import robot_score_tiles
 from swarmtopo.swarm import SimulationParams, simulate
 
@@ -53,9 +53,43 @@ def test_tiles_equal_the_local_tiles(setup, client, size):
     ref = robot_score_tiles(log.mean, log.cov, log.robot, grid)
     got = dask_score_tiles(log, grid, params, client, size=size)
     assert np.array_equal(got.robots, ref.robots) and np.array_equal(got.group_of_robot, ref.group_of_robot)
-    np.testing.assert_allclose(got.tiles, ref.tiles, rtol=1e-12, atol=1e-300)
-    if size >= len(log):  # one partition per group: the same running sum, bitwise
-        assert np.array_equal(got.tiles, ref.tiles)
+    # each group is one chain of partitions summed in record order on one worker, as locally
+    assert np.array_equal(got.tiles, ref.tiles)
+
+
+def test_the_paper_score_is_the_sum_of_the_local_tiles(setup, client):
+    domain, log = setup
+    grid = domain_grid(domain, 0.05)
+    ref = robot_score_tiles(log.mean, log.cov, log.robot, grid).tiles.sum(axis=0)
+    got = dask_score_tiles(log, grid, BuildParams(resolution=0.05, score="paper"), client, size=45)
+    assert got.tiles.shape == (1, *grid.shape)
+    np.testing.assert_allclose(got.tiles[0], ref, rtol=1e-12, atol=1e-300)
+
+
+@pytest.mark.parametrize(("size", "groups", "paper", "workers"),
+                         [(37, 5, False, 2), (37, 5, True, 2), (1000, 5, True, 3), (10, 50, False, 4), (7, 1, False, 1)])
+def test_chains_take_every_partition_once_and_balance_the_workers(setup, size, groups, paper, workers):
+    _, log = setup
+    plan = partition_records(log, size=size, groups=groups, paper=paper)
+    out = chains(plan, workers)
+    spans = sorted((a, b) for _, _, runs in out for a, b in runs)
+    assert spans[0][0] == 0 and spans[-1][1] == len(log)
+    assert all(b0 == a1 for (_, b0), (a1, _) in zip(spans, spans[1:]))  # a partition of the records
+    assert all(b - a <= size for a, b in spans)
+    owner = {}
+    for g, a, b in plan.parts:
+        for i in range(a, b):
+            owner[i] = g
+    for _, g, runs in out:  # a chain stays inside its group
+        assert {owner[i] for a, b in runs for i in range(a, b)} == {g}
+    load = np.zeros(workers)
+    for w, _, runs in out:
+        load[w] += sum(b - a for a, b in runs)
+    if plan.n_groups == 1:  # one group: contiguous, nearly equal chains
+        assert load.max() - load.min() <= 1
+    else:  # one chain per group; greedy balancing leaves at most the largest group of imbalance
+        biggest = max(sum(b - a for _, a, b in plan.parts if g == k) for k in range(plan.n_groups))
+        assert len(out) == plan.n_groups and load.max() - load.min() <= biggest
 
 
 @pytest.mark.parametrize("score", ["evidence", "paper"])

@@ -191,3 +191,20 @@ def test_flat_parameters_round_trip_and_name_the_flat_key():
 ])
 def test_verdict_line(assessment, line):
     assert assessment.line() == line
+
+
+def test_a_blurred_log_is_uncertain_and_names_the_blur():
+    # the paper's swarm on square-1 with every covariance 16x larger: a blur 4x wider
+    domain = load_domain("square-1")
+    log = simulate(domain, SimulationParams(n_robots=50, duration=160.0), rng=4)
+    params = BuildParams(resolution=RESOLUTION, confidence=ConfidenceParams(n_bootstrap=8))
+    clean = build_map(log, domain, params).summary()
+    sigma = np.sqrt(0.5 * (log.cov[:, 0, 0] + log.cov[:, 1, 1]))
+    expected = 2 * math.sqrt(2 * math.log(2)) * math.sqrt(2) * float(np.median(sigma))
+    assert clean["confidence_model"]["blur_fwhm_m"] == pytest.approx(expected, rel=1e-9)
+    assert expected < 0.3 and "blur" not in clean["reason"]
+    blurred_log = type(log)(log.robot, log.t, log.mean, 16.0 * log.cov, log.true_pos, log.metadata)
+    blurred = build_map(blurred_log, domain, params).summary()
+    assert blurred["confidence_model"]["blur_fwhm_m"] == pytest.approx(4 * expected, rel=1e-9) and 4 * expected > 0.3
+    assert blurred["verdict"] == "uncertain" and "positional blur" in blurred["reason"]
+    assert "less position uncertainty" in blurred["advice"]

@@ -191,6 +191,9 @@ def _add_confidence_options(p: argparse.ArgumentParser) -> None:
                         f"(default {conf.confidence})")
     g.add_argument("--bootstrap", type=int, default=conf.n_bootstrap, metavar="B",
                    help=f"bootstrap resamples of the robots (default {conf.n_bootstrap})")
+    g.add_argument("--smallest-obstacle", type=float, default=conf.smallest_obstacle_m, metavar="M",
+                   help="width of the smallest obstacle the verdict must see, metres; 'uncertain' when the "
+                        f"positional blur is wider (default {conf.smallest_obstacle_m}, the paper's smallest)")
 
 
 def build_params(args: argparse.Namespace) -> BuildParams:
@@ -208,7 +211,8 @@ def build_params(args: argparse.Namespace) -> BuildParams:
         gvd=GvdParams(method=args.gvd_method, roadmap=args.roadmap, robot_radius=args.robot_radius,
                       min_obstacle_area=args.min_obstacle_area),
         score=args.score,
-        confidence=ConfidenceParams(n_bootstrap=args.bootstrap, confidence=args.confidence),
+        confidence=ConfidenceParams(n_bootstrap=args.bootstrap, confidence=args.confidence,
+                                    smallest_obstacle_m=args.smallest_obstacle),
     )
 
 

@@ -31,6 +31,7 @@ from ._evidence import SegmentationLike, evidence_from_maps, evidence_from_segme
 from ._params import ConfidenceParams
 from ._verdict import (
     DISTRIBUTION_MIN,
+    FWHM_PER_SIGMA,
     MIN_UNKNOWN_AREA_M2,
     SIGMA_P_CALIBRATED,
     ObstacleEvidence,
@@ -43,6 +44,7 @@ from ._verdict import (
 
 __all__ = [
     "DISTRIBUTION_MIN",
+    "FWHM_PER_SIGMA",
     "MIN_UNKNOWN_AREA_M2",
     "Q_MIN",
     "SIGMA_P_CALIBRATED",

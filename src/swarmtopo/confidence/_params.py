@@ -25,6 +25,11 @@ class ConfidenceParams:
         (default 0.99); the segmentation's explored test uses the same level as coverage.
     seed : int
         Seed ``>= 0`` of the resampling (default 0): the same seed gives the same result.
+    smallest_obstacle_m : float
+        Width, metres (``> 0``), of the smallest obstacle the verdict must be able to see
+        (default 0.3, the smallest obstacle of the paper's scenarios). The verdict is
+        ``"uncertain"`` when the map's positional blur is wider (its FWHM, Rayleigh's resolution
+        criterion): an obstacle that small may be blurred away without a trace in the barcode.
 
     Raises
     ------
@@ -45,6 +50,7 @@ class ConfidenceParams:
     confidence: float = 0.9
     level: float = 0.99
     seed: int = 0
+    smallest_obstacle_m: float = 0.3
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "n_bootstrap", check_int(self.n_bootstrap, "n_bootstrap", low=2))
@@ -53,3 +59,5 @@ class ConfidenceParams:
         object.__setattr__(self, "level", check_number(self.level, "level", low=0.0, high=1.0, low_open=True,
                                                        high_open=True))
         object.__setattr__(self, "seed", check_int(self.seed, "seed", low=0))
+        object.__setattr__(self, "smallest_obstacle_m", check_number(self.smallest_obstacle_m, "smallest_obstacle_m",
+                                                                     low=0.0, low_open=True))

@@ -10,8 +10,9 @@ Inputs are plain records that the segmentation's results are turned into
 
 The reported count is the number of counted obstacles; its distribution is the Poisson-binomial
 of the ``q`` of the explored candidates with ``q > Q_MIN``. The verdict is ``"confident"`` iff
-``P(K = count) >= confidence`` and no unknown region is larger than the smallest counted
-obstacle (0.01 m^2 when none is counted).
+``P(K = count) >= confidence``, no unknown region is larger than the smallest counted obstacle
+(0.01 m^2 when none is counted), the map is no noisier than the maps the count rule was
+calibrated on, and its positional blur is no wider than the smallest obstacle to resolve.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from ._bootstrap import Q_MIN
 from ._count import count_distribution
 from ._params import ConfidenceParams
 
-__all__ = ["DISTRIBUTION_MIN", "MIN_UNKNOWN_AREA_M2", "ObstacleEvidence", "RegionLike", "UnknownRegion", "Verdict", "verdict",
+__all__ = ["DISTRIBUTION_MIN", "FWHM_PER_SIGMA", "MIN_UNKNOWN_AREA_M2", "ObstacleEvidence", "RegionLike", "UnknownRegion", "Verdict", "verdict",
            "where"]
 
 #: Counts less probable than this are left out of ``n_obstacles_distribution``.
@@ -35,6 +36,8 @@ DISTRIBUTION_MIN: float = 1e-4
 #: The largest unknown region tolerated by a confident verdict when no obstacle is counted, m^2.
 MIN_UNKNOWN_AREA_M2: float = 0.01
 _SHOWN = 3  # features / regions named in a reason or advice
+#: Full width at half maximum of a Gaussian per standard deviation, ``2 sqrt(2 ln 2)``.
+FWHM_PER_SIGMA: float = 2.0 * math.sqrt(2.0 * math.log(2.0))
 
 
 @dataclass(frozen=True)
@@ -217,9 +220,16 @@ def _noise_advice(sigma_p: float, duration_s: float | None) -> str:
     return f"about {float(f'{more:.2g}'):.0f} more seconds, or {factor:.2g} times as many robots"
 
 
+def _blur_advice(blur_m: float, smallest_m: float) -> str:
+    """Less positional uncertainty: the blur's width scales with the records' standard deviation."""
+    factor = (blur_m / smallest_m) ** 2
+    return (f"records with less position uncertainty (covariances about {factor:.2g} times smaller, for a blur "
+            f"below {smallest_m:g} m: shorter runs, better odometry or position resets)")
+
+
 def verdict(evidence: Sequence[ObstacleEvidence], unknown: Sequence[RegionLike], *,
             duration_s: float | None = None, params: ConfidenceParams | None = None,
-            sigma_p: float | None = None) -> Verdict:
+            sigma_p: float | None = None, blur_fwhm_m: float | None = None) -> Verdict:
     """The count, its distribution and confidence, the verdict, its reason and advice.
 
     Parameters
@@ -236,6 +246,12 @@ def verdict(evidence: Sequence[ObstacleEvidence], unknown: Sequence[RegionLike],
         The map's noise (bootstrap standard deviation of ``p_free``). Above
         :data:`SIGMA_P_CALIBRATED` the verdict is "uncertain": the significance rule was
         calibrated on maps no noisier, and a noisier map can hide whole obstacles.
+    blur_fwhm_m : float, optional, keyword-only
+        Width, metres, of the map's positional blur: :data:`FWHM_PER_SIGMA` ``sigma_eff``, the
+        full width at half maximum of the Gaussian that the records' uncertainty convolves free
+        space with. Wider than ``params.smallest_obstacle_m``, the verdict is "uncertain": at its
+        centre an obstacle narrower than the blur keeps more than half the free space's evidence
+        (Rayleigh's criterion), so it can vanish from the map.
 
     Returns
     -------
@@ -260,7 +276,9 @@ def verdict(evidence: Sequence[ObstacleEvidence], unknown: Sequence[RegionLike],
     area = min(e.area_m2 for e in counted) if counted else MIN_UNKNOWN_AREA_M2
     big = sorted((u for u in unknown if u.area_m2 > area), key=lambda u: -u.area_m2)
     noisy = sigma_p is not None and check_number(sigma_p, "sigma_p", low=0.0) > SIGMA_P_CALIBRATED
-    if conf >= cp.confidence and not big and not noisy:
+    blurred = (blur_fwhm_m is not None
+               and check_number(blur_fwhm_m, "blur_fwhm_m", low=0.0) > cp.smallest_obstacle_m)
+    if conf >= cp.confidence and not big and not noisy and not blurred:
         reason = (f"P(N_O = {n}) = {conf:.3f} >= {cp.confidence:g} and no unknown region is larger than "
                   f"{area:.3g} m^2")
         return Verdict("confident", reason, "", n, conf, dist, counted)
@@ -279,4 +297,8 @@ def verdict(evidence: Sequence[ObstacleEvidence], unknown: Sequence[RegionLike],
         reasons.append(f"the map is too noisy to rule out missed obstacles (sigma_p = {sigma_p:.3f} > "
                        f"{SIGMA_P_CALIBRATED:g}, the noise of the maps the count rule was calibrated on)")
         advice.append(_noise_advice(float(sigma_p or 0.0), duration))
+    if blurred:
+        reasons.append(f"the positional blur (FWHM {blur_fwhm_m:.2f} m) is wider than the smallest obstacle to "
+                       f"resolve ({cp.smallest_obstacle_m:g} m): obstacles that small may be blurred away")
+        advice.append(_blur_advice(float(blur_fwhm_m or 0.0), cp.smallest_obstacle_m))
     return Verdict("uncertain", "; ".join(reasons), "; ".join(advice), n, conf, dist, counted)

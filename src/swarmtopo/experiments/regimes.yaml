@@ -1,4 +1,4 @@
-# The regime sweep (issue 9): a random domain and a random swarm regime per seed, on held-out seeds 4000-4199.
+# The regime sweep (issue 9): a random domain and a random swarm regime per seed, on held-out seeds 5000-5199.
 name: regimes
 description: >-
   How far the map can be trusted away from the paper's settings. Every seed gets a random domain
@@ -9,9 +9,10 @@ description: >-
   robots up to 160 s). The swarm size is not scaled with the area, so the coverage (robot-metres
   per m^2 of free area) spans from far below to far above the paper's 400. Each run is
   simulated, built with the default build and evaluated against the true map. Development uses
-  seeds 0-99 (--seeds 0:100). The README reports held-out seeds 4000-4199, run once with version
-  0.4's code. Seeds 1000-1199, 2000-2199 and 3000-3199 were held out for earlier versions and
-  have been looked at since.
+  seeds 0-99 (--seeds 0:100). The README reports held-out seeds 5000-5199, run once with version
+  0.4's code, and 4000-4199, run once with it before the verdict's blur condition was added.
+  Seeds 1000-1199, 2000-2199 and 3000-3199 were held out for earlier versions and have been
+  looked at since.
 random_domains:
   width: [1.5, 4.0]
   n_obstacles: [1, 8]
@@ -23,7 +24,7 @@ durations: [80, 160, 400, 800, 1600]
 speed: [0.1, 0.2]
 regime: per-seed
 max_robot_seconds: 48000
-seeds: "4000:4200"
+seeds: "5000:5200"
 evaluation:
   pairs: 50
   seed: 0

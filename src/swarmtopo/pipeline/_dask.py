@@ -1,16 +1,19 @@
-"""The probability map on Dask: records partitioned by robot group and time, one score tile per
-partition, the tiles summed in a tree; persistent homology and the AGVD stay local.
+"""The probability map on Dask: records partitioned by robot group and time, each worker adding
+its partitions into a running tile in place of a tree of tiles, the client adding the workers'
+tiles; persistent homology and the AGVD stay local.
 
 Dask and distributed are optional (extra ``dask``) and imported only when a cluster is used.
 """
 
 from __future__ import annotations
 
+import functools
 import operator
 import time
 from dataclasses import dataclass
 from typing import Any
 
+import numba
 import numpy as np
 
 from .._validate import check_int
@@ -25,7 +28,7 @@ from ._outside import check_outside
 from ._params import BuildParams
 from ._result import MapResult
 
-__all__ = ["DEFAULT_PARTITION_RECORDS", "DaskPlan", "dask_build_map", "dask_score_tiles", "open_client",
+__all__ = ["DEFAULT_PARTITION_RECORDS", "DaskPlan", "chains", "dask_build_map", "dask_score_tiles", "open_client",
            "partition_records"]
 
 #: Records per partition (one task, one tile) unless told otherwise.
@@ -73,42 +76,89 @@ def partition_records(log: RobotLog, *, size: int = DEFAULT_PARTITION_RECORDS, g
     return DaskPlan(order, parts, G, robots.astype(np.int64), group_of_robot)
 
 
-def _partition_tile(mean: np.ndarray, cov: np.ndarray, grid: Grid, support_sigmas: float,
-                    truncate: bool) -> np.ndarray:
-    """One partition's Eq. 2 score tile, (ny, nx) float64 (runs on a worker)."""
+def _accumulate_partition(tile: np.ndarray | None, mean: np.ndarray, cov: np.ndarray, grid: Grid,
+                          support_sigmas: float, truncate: bool) -> np.ndarray:
+    """A copy of `tile` (zeros when None) plus one partition's Eq. 2 terms, in record order (runs on a
+    worker, one numba thread: a Dask worker thread is one core)."""
     rec = prepare_records(mean, cov, grid, support_sigmas=support_sigmas, truncate=truncate)
-    tile = np.zeros(grid.shape, dtype=np.float64)
-    accumulate_score(rec, np.arange(mean.shape[0]), tile)
-    return tile
+    out = np.zeros(grid.shape, dtype=np.float64) if tile is None else np.array(tile, dtype=np.float64, copy=True)
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)  # thread-local in numba: this worker thread only
+    try:
+        accumulate_score(rec, np.arange(mean.shape[0]), out)
+    finally:
+        numba.set_num_threads(threads)
+    return out
 
 
-def _tree_sum(client: Any, futures: list[Any]) -> Any:
-    """Pairwise sums of `futures` (in order) until one is left; a worker holds at most three tiles."""
-    while len(futures) > 1:
-        pairs = [client.submit(operator.add, futures[i], futures[i + 1], pure=False)
-                 for i in range(0, len(futures) - 1, 2)]
-        futures = pairs + ([futures[-1]] if len(futures) % 2 else [])
-    return futures[0]
+def chains(plan: DaskPlan, n_workers: int) -> list[tuple[int, int, tuple[tuple[int, int], ...]]]:
+    """The accumulation chains: ``(worker, group, ((start, stop), ...))``, each a run of partitions
+    summed in order into one tile on one worker.
+
+    With several groups each group is one chain (its tile is then bitwise the local one) and the
+    chains go to the workers by longest-first greedy balancing of their records. A single group
+    (the paper's score) is cut into `n_workers` contiguous chains of nearly equal records, so
+    that every worker has the same work; their tiles are added on the client.
+
+    Examples
+    --------
+    >>> log = RobotLog(np.zeros(10, int), np.arange(10.0), np.zeros((10, 2)), np.zeros((10, 2, 2)))
+    >>> chains(partition_records(log, size=3, paper=True), 2)
+    [(0, 0, ((0, 3), (3, 5))), (1, 0, ((5, 8), (8, 10)))]
+    """
+    W = check_int(n_workers, "n_workers", low=1)
+    size = max((b - a for _, a, b in plan.parts), default=1)
+    if plan.n_groups == 1:
+        total = max((b for _, _, b in plan.parts), default=0)
+        cuts = np.linspace(0, total, W + 1).round().astype(np.int64)
+        out = []
+        for w in range(W):
+            lo, hi = int(cuts[w]), int(cuts[w + 1])
+            if hi > lo:
+                out.append((w, 0, tuple((a, min(a + size, hi)) for a in range(lo, hi, size))))
+        return out
+    runs: dict[int, list[tuple[int, int]]] = {}
+    for g, a, b in plan.parts:
+        runs.setdefault(g, []).append((a, b))
+    load = [0] * W
+    out = []
+    for g in sorted(runs, key=lambda g: (-sum(b - a for a, b in runs[g]), g)):
+        w = int(np.argmin(load))
+        load[w] += sum(b - a for a, b in runs[g])
+        out.append((w, g, tuple(runs[g])))
+    return sorted(out, key=lambda c: c[1])
 
 
 def dask_score_tiles(log: RobotLog, grid: Grid, params: BuildParams, client: Any, *,
                      size: int = DEFAULT_PARTITION_RECORDS) -> ScoreTiles:
     """The score tiles of `log` computed on a Dask cluster (`client`: a ``distributed.Client``).
 
-    Equal to :func:`~swarmtopo.probability.robot_score_tiles` to about 1e-15 relative (the
-    partitions of a group are summed in a tree instead of in one running sum; bitwise when each
-    group is one partition). With ``params.score == "paper"`` there is a single tile, the total.
+    Each chain of :func:`chains` runs on its own worker: the partitions' records are scattered to
+    that worker, and each task adds one partition to the chain's running tile there, so no tile
+    moves between workers; the client gathers one tile per chain. Equal to
+    :func:`~swarmtopo.probability.robot_score_tiles`: bitwise for the evidence score (each group
+    is summed in record order, as locally); to about 1e-15 relative for the paper's score (the
+    workers' chains are added at the end). A worker holds at most two tiles per chain at a time.
     """
     prob = params.probability
     prepare_records(log.mean, log.cov, grid, support_sigmas=prob.support_sigmas, truncate=prob.truncate)  # checks
     plan = partition_records(log, size=size, paper=params.score == "paper")
     mean, cov = log.mean[plan.order], log.cov[plan.order]
+    workers = sorted(client.scheduler_info()["workers"])
+    if not workers:
+        raise ParameterError("--dask: the cluster has no workers")
     by_group: list[list[Any]] = [[] for _ in range(plan.n_groups)]
-    for g, a, b in plan.parts:
-        by_group[g].append(client.submit(_partition_tile, mean[a:b], cov[a:b], grid, prob.support_sigmas,
-                                         prob.truncate, pure=False))
-    totals = [_tree_sum(client, parts) for parts in by_group]
-    tiles = np.stack(client.gather(totals)) if totals else np.zeros((0, *grid.shape))
+    for w, g, runs in chains(plan, len(workers)):
+        where = [workers[w]]
+        tile: Any = None
+        for a, b in runs:
+            m, c = client.scatter([mean[a:b], cov[a:b]], workers=where, hash=False)
+            tile = client.submit(_accumulate_partition, tile, m, c, grid, prob.support_sigmas, prob.truncate,
+                                 workers=where, allow_other_workers=False, pure=False)
+        by_group[g].append(tile)
+    gathered = client.gather(by_group)
+    tiles = (np.stack([functools.reduce(operator.add, parts) for parts in gathered]) if plan.n_groups
+             else np.zeros((0, *grid.shape)))
     group_of_robot = plan.group_of_robot if params.score != "paper" else np.zeros(plan.robots.size, dtype=np.int64)
     for arr in (tiles, group_of_robot, plan.robots):
         arr.flags.writeable = False

@@ -29,7 +29,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from ..confidence import FeatureBootstrap, bootstrap_features, evidence_from_maps, verdict
+from ..confidence import FWHM_PER_SIGMA, FeatureBootstrap, bootstrap_features, evidence_from_maps, verdict
 from ..grid import Grid
 from ..logs import RobotLog
 from ..probability import (
@@ -139,12 +139,16 @@ def evidence_assessment(boot: FeatureBootstrap, seg: Segmentation, coverage: Cov
     covered region needs, from `duration_s` (:func:`log_duration`).
     """
     evidence = evidence_from_maps(boot, seg.labels, seg.state, grid, feature_index=seg.feature_index)
-    v = verdict(evidence, seg.unknown_regions, duration_s=duration_s, params=params.confidence, sigma_p=boot.sigma_p)
+    blur = FWHM_PER_SIGMA * coverage.sigma_eff_m
+    v = verdict(evidence, seg.unknown_regions, duration_s=duration_s, params=params.confidence, sigma_p=boot.sigma_p,
+                blur_fwhm_m=blur)
     obstacles = tuple(ObstacleReport(o.label, o.centroid, o.area_m2, float(o.q)) for o in v.obstacles)
     model: dict[str, Any] = {
         "sigma_p": boot.sigma_p,
         "persistence_threshold": boot.pi_star,
         "sigma_eff_m": coverage.sigma_eff_m,
+        "blur_fwhm_m": blur,
+        "smallest_obstacle_m": params.confidence.smallest_obstacle_m,
         "coverage_scale_m": coverage.scale_m,
         "n_bootstrap": boot.n_bootstrap,
         "level": params.confidence.level,
