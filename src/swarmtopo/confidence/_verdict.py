@@ -28,8 +28,17 @@ from ._bootstrap import Q_MIN
 from ._count import count_distribution
 from ._params import ConfidenceParams
 
-__all__ = ["DISTRIBUTION_MIN", "FWHM_PER_SIGMA", "MIN_UNKNOWN_AREA_M2", "ObstacleEvidence", "RegionLike", "UnknownRegion", "Verdict", "verdict",
-           "where"]
+__all__ = [
+    "DISTRIBUTION_MIN",
+    "FWHM_PER_SIGMA",
+    "MIN_UNKNOWN_AREA_M2",
+    "ObstacleEvidence",
+    "RegionLike",
+    "UnknownRegion",
+    "Verdict",
+    "verdict",
+    "where",
+]
 
 #: Counts less probable than this are left out of ``n_obstacles_distribution``.
 DISTRIBUTION_MIN: float = 1e-4

@@ -10,7 +10,6 @@ from scipy import ndimage
 from shapely.geometry.base import BaseGeometry
 
 from .._digital import CROSS
-
 from ..errors import DomainError
 from ..grid import Grid
 from ._model import Domain
