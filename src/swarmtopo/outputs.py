@@ -9,6 +9,7 @@ Every file is written atomically (a temporary name, then a rename).
 from __future__ import annotations
 
 import json
+import zipfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, cast
@@ -24,7 +25,7 @@ from .grid import Grid
 __all__ = ["EVALUATION", "EVALUATION_FIELDS", "FIGURES", "FOLDER_ENTRIES", "FORMAT", "LOG", "MAPS", "MAP_ARRAYS",
            "OPTIONAL_MAP_ARRAYS", "REPORT", "STALE_OUTPUTS", "STATE_FREE", "STATE_OBSTACLE", "STATE_UNKNOWN", "SUMMARY",
            "SUMMARY_FIELDS", "TOPOMAP_JSON", "check_agreement", "check_evaluation", "check_summary", "load_maps",
-           "load_summary", "state_map", "write_maps", "write_summary"]
+           "load_summary", "savez", "state_map", "write_maps", "write_summary"]
 
 #: ``summary.json``: counts, barcode, grid, parameters, timings, and the map's trust: the
 #: distribution of the count, its confidence, the verdict with its reason and advice, each
@@ -72,10 +73,27 @@ def write_summary(out_dir: str | Path, summary: Mapping[str, Any]) -> Path:
     return atomic_write(Path(out_dir) / SUMMARY, lambda fh: json.dump(doc, fh, indent=2, default=json_default))
 
 
+#: zlib level of ``maps.npz``. On the 2000^2 map of ``benchmarks/bench_occupancy.py`` level 1 took
+#: 0.54 s for 7.4 MB against 1.11 s for 6.1 MB at numpy's level (zlib's default, 6).
+NPZ_LEVEL = 1
+
+
+def savez(fh: Any, arrays: Mapping[str, np.ndarray], *, level: int = NPZ_LEVEL) -> None:
+    """``numpy.savez_compressed`` of `arrays` into the binary file `fh` at zlib `level`.
+
+    The same archive layout as numpy's (one ``NAME.npy`` member per array, deflated, ZIP64), so
+    ``numpy.load`` reads it; numpy's own function offers no compression level.
+    """
+    with zipfile.ZipFile(fh, mode="w", compression=zipfile.ZIP_DEFLATED, compresslevel=level) as zf:
+        for name, arr in arrays.items():
+            with zf.open(f"{name}.npy", mode="w", force_zip64=True) as member:
+                np.lib.format.write_array(member, np.asanyarray(arr), allow_pickle=False)
+
+
 def write_maps(out_dir: str | Path, arrays: Mapping[str, np.ndarray]) -> Path:
     """Write `arrays` as ``OUT/maps.npz`` (compressed, atomically)."""
     named: dict[str, Any] = dict(arrays)
-    return atomic_write(Path(out_dir) / MAPS, lambda fh: np.savez_compressed(fh, **named), binary=True)
+    return atomic_write(Path(out_dir) / MAPS, lambda fh: savez(fh, named), binary=True)
 
 
 _NOT_AN_OUTPUT = "expected the output folder of 'swarmtopo build' or 'run'"

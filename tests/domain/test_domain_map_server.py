@@ -296,3 +296,27 @@ def test_resolution_in_exponent_notation(tmp_path):
     dom = load_domain(path)
     assert dom.native_resolution == 0.05
     assert rasterize(dom).occupied.shape == (2, 3)
+
+
+@pytest.mark.parametrize("name", ["depot", "movingai-arena", "movingai-ost003d"])
+@pytest.mark.parametrize("resolution", [None, 0.037, 0.1, 0.5])
+def test_separable_raster_lookup_equals_the_point_test(name, resolution, shared_maps_dir):
+    # rasterize looks a map_server map up once per row and column; the reference asks the
+    # domain's own point test at every cell centre
+    dom = load_domain(str(shared_maps_dir / f"{name}.yaml"))
+    grid = domain_grid(dom, resolution)
+    xc, yc = grid.centers()
+    np.testing.assert_array_equal(rasterize(dom, resolution).occupied, ~dom.is_free(xc, yc))
+
+
+def test_separable_raster_lookup_on_an_offset_random_map(tmp_path):
+    rng = np.random.default_rng(3)
+    img = np.where(rng.random((37, 53)) < 0.3, 0, 254).astype(np.uint8)
+    Image.fromarray(img).save(tmp_path / "m.pgm")
+    (tmp_path / "m.yaml").write_text("image: m.pgm\nresolution: 0.05\norigin: [-1.3, 2.07, 0.0]\nnegate: 0\n"
+                                     "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    dom = load_domain(str(tmp_path / "m.yaml"))
+    for h in (None, 0.013, 0.05, 0.071, 0.2):
+        grid = domain_grid(dom, h)
+        xc, yc = grid.centers()
+        np.testing.assert_array_equal(rasterize(dom, h).occupied, ~dom.is_free(xc, yc))

@@ -226,3 +226,22 @@ def test_folder_built_with_a_relative_map_server_domain_evaluates_from_anywhere(
     monkeypatch.chdir(elsewhere)  # "room.yaml" no longer resolves from here: only domain_path does
     ev = evaluate_output(here / "out", n_pairs=5)
     assert ev.true_obstacles == 1 and ev.count_correct
+
+
+def test_maps_npz_is_a_numpy_archive_at_the_fast_zlib_level(tmp_path):
+    import zipfile
+
+    from swarmtopo.outputs import NPZ_LEVEL, write_maps
+
+    rng = np.random.default_rng(0)
+    arrays = {"p_free": rng.random((64, 48)), "obstacles": rng.integers(-1, 5, (64, 48)).astype(np.int32),
+              "agvd": rng.random((64, 48)) < 0.1}
+    path = write_maps(tmp_path, arrays)
+    with np.load(path) as z:  # numpy reads it back bit for bit
+        assert sorted(z.files) == sorted(arrays)
+        for k, v in arrays.items():
+            assert z[k].dtype == v.dtype and np.array_equal(z[k], v)
+    with zipfile.ZipFile(path) as zf:  # one deflated NAME.npy member per array, as numpy writes
+        assert sorted(i.filename for i in zf.infolist()) == sorted(f"{k}.npy" for k in arrays)
+        assert all(i.compress_type == zipfile.ZIP_DEFLATED for i in zf.infolist())
+    assert NPZ_LEVEL == 1

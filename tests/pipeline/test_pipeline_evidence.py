@@ -173,8 +173,8 @@ def test_flat_parameters_round_trip_and_name_the_flat_key():
     assert (p.score, p.confidence.n_bootstrap, p.confidence.confidence, p.confidence.level, p.confidence.seed) == (
         "paper", 7, 0.8, 0.95, 3)
     assert BuildParams.from_flat(p.flat()) == p
-    assert list(BuildParams().flat())[-5:] == ["score", "n_bootstrap", "confidence", "confidence_level",
-                                               "bootstrap_seed"]
+    assert list(BuildParams().flat())[-6:] == ["score", "n_bootstrap", "confidence", "confidence_level",
+                                               "bootstrap_seed", "smallest_obstacle"]
     with pytest.raises(ParameterError, match=r"^score: expected one of 'evidence', 'paper'"):
         BuildParams.from_flat({"score": "bayes"})
     with pytest.raises(ParameterError, match=r"^confidence_level: expected a number in \(0, 1\)"):

@@ -85,13 +85,35 @@ def rasterize(domain: Domain, resolution: float | None = None) -> OccupancyGrid:
         not a multiple of `resolution`) count as occupied.
     """
     grid = domain_grid(domain, resolution)
-    xc, yc = grid.centers()
-    occupied = ~domain.is_free(xc, yc)
+    if domain.raster is not None:
+        occupied = ~_raster_free(domain, grid)
+    else:
+        xc, yc = grid.centers()
+        occupied = ~domain.is_free(xc, yc)
     for obstacle in domain.obstacles:
         _keep_connected(occupied, obstacle.geometry, grid)
     if occupied.all():
         raise DomainError(f"{domain.source or domain.name}: no free cell at resolution {grid.resolution} m")
     return OccupancyGrid(occupied, grid, domain.name)
+
+
+def _raster_free(domain: Domain, grid: Grid) -> np.ndarray:
+    """:meth:`Domain.is_free` of a map_server domain at `grid`'s cell centres, (ny, nx) bool.
+
+    The test is separable (the domain box and the pixel lookup are each a test of x times a test
+    of y), so it runs on the nx + ny centre coordinates and one gather, not on ny x nx points.
+    """
+    raster = domain.raster
+    assert raster is not None
+    xc, yc = grid.x_centers, grid.y_centers
+    xmin, ymin, xmax, ymax = domain.bounds
+    pixels = Grid(raster.resolution, raster.origin, raster.free.shape)
+    iy, ix = pixels.index_of(xc, yc)  # separable: iy from y alone, ix from x alone
+    ok_x = (xc >= xmin) & (xc <= xmax) & (ix >= 0) & (ix < pixels.nx)
+    ok_y = (yc >= ymin) & (yc <= ymax) & (iy >= 0) & (iy < pixels.ny)
+    free = raster.free[np.ix_(np.clip(iy, 0, pixels.ny - 1), np.clip(ix, 0, pixels.nx - 1))]
+    out: np.ndarray = free & ok_y[:, None] & ok_x[None, :]
+    return out
 
 
 def _keep_connected(occupied: np.ndarray, geometry: BaseGeometry, grid: Grid) -> None:

@@ -16,7 +16,8 @@ two wall components meet), so there the corridor test decides, not the label.
 
 Construction
 ------------
-1. **Exact nearest sites.** ``scipy.ndimage.distance_transform_edt(return_indices=True)`` gives
+1. **Exact nearest sites.** The feature transform (:func:`swarmtopo._edt.feature_transform`, bit
+   for bit ``scipy.ndimage.distance_transform_edt(return_indices=True)``, in parallel) gives
    each free cell its nearest blocked cell (its *feature*; the frame is blocked). The nearest
    obstacle point is always visible from a cell, so straight-line nearest sites are the exact
    GVD labels. The squared clearance is an exact integer from the feature.
@@ -47,9 +48,9 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-from scipy import ndimage
 
 from .._digital import RING, simple_point_lut
+from .._edt import feature_transform
 from . import _corridor_kernels as _ck
 from . import _kernels as _k
 from ._verify import verify
@@ -75,7 +76,7 @@ def nearest_features(free: np.ndarray, site: np.ndarray, h: float = 1.0
     clearance times `h` (float64), the nearest site (int32, `site` of the feature; a blocked
     cell's own) and the largest squared clearance."""
     py, px = free.shape
-    ind = ndimage.distance_transform_edt(free, return_distances=False, return_indices=True)
+    ind = feature_transform(free)
     fy, fx = ind[0].ravel(), ind[1].ravel()
     dist2 = np.empty(py * px, dtype=np.int64)
     dist = np.empty(py * px, dtype=np.float64)

@@ -37,6 +37,7 @@ _FLAT: dict[str, tuple[str, str]] = {
     "confidence": ("confidence", "confidence"),
     "confidence_level": ("confidence", "level"),
     "bootstrap_seed": ("confidence", "seed"),
+    "smallest_obstacle": ("confidence", "smallest_obstacle_m"),
 }
 #: Flat names of :class:`BuildParams`' own fields (not of a stage).
 _TOP: tuple[str, ...] = ("resolution", "score")

@@ -25,6 +25,7 @@ import numpy as np
 from scipy import ndimage
 
 from .._digital import CROSS
+from .._edt import distance_and_feature_transform
 
 __all__ = ["grow", "grow_to_edge", "nearest_core", "ring_stats"]
 
@@ -102,7 +103,7 @@ def _conflicts(grown: np.ndarray, ids: np.ndarray, avoid: np.ndarray, interior: 
 
 def nearest_core(ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(ny, nx) float64 distance (cells) from each cell to the nearest core cell, and that core's id."""
-    dist, (iy, ix) = ndimage.distance_transform_edt(ids == 0, return_indices=True)
+    dist, (iy, ix) = distance_and_feature_transform(ids == 0)
     return dist, ids[iy, ix]
 
 
