@@ -147,22 +147,46 @@ def dask_score_tiles(log: RobotLog, grid: Grid, params: BuildParams, client: Any
     workers = sorted(client.scheduler_info()["workers"])
     if not workers:
         raise ParameterError("--dask: the cluster has no workers")
+    plan_chains = chains(plan, len(workers))
+    data: dict[int, list[Any]] = {}  # one scatter per worker: its partitions' records, in chain order
+    for w in range(len(workers)):
+        mine = [(a, b) for cw, _, runs in plan_chains if cw == w for a, b in runs]
+        arrays = [x for a, b in mine for x in (mean[a:b], cov[a:b])]
+        data[w] = list(client.scatter(arrays, workers=[workers[w]], hash=False)) if arrays else []
     by_group: list[list[Any]] = [[] for _ in range(plan.n_groups)]
-    for w, g, runs in chains(plan, len(workers)):
+    for w, g, runs in plan_chains:
         where = [workers[w]]
         tile: Any = None
-        for a, b in runs:
-            m, c = client.scatter([mean[a:b], cov[a:b]], workers=where, hash=False)
+        for _ in runs:
+            m, c = data[w].pop(0), data[w].pop(0)
             tile = client.submit(_accumulate_partition, tile, m, c, grid, prob.support_sigmas, prob.truncate,
                                  workers=where, allow_other_workers=False, pure=False)
         by_group[g].append(tile)
-    gathered = client.gather(by_group)
-    tiles = (np.stack([functools.reduce(operator.add, parts) for parts in gathered]) if plan.n_groups
-             else np.zeros((0, *grid.shape)))
+    tiles = _collect(by_group, grid)
     group_of_robot = plan.group_of_robot if params.score != "paper" else np.zeros(plan.robots.size, dtype=np.int64)
     for arr in (tiles, group_of_robot, plan.robots):
         arr.flags.writeable = False
     return ScoreTiles(tiles=tiles, group_of_robot=group_of_robot, robots=plan.robots)
+
+
+def _collect(by_group: list[list[Any]], grid: Grid) -> np.ndarray:
+    """The (G, ny, nx) tiles: each chain's tile fetched as soon as it is done and released on its
+    worker (so a worker keeps only its running tiles), a group's chains added in chain order (the
+    result does not depend on which chain finishes first)."""
+    import distributed  # optional dependency (extra "dask"), loaded only when a cluster is used
+
+    where = {fut.key: (g, j) for g, futs in enumerate(by_group) for j, fut in enumerate(futs)}
+    parts: list[list[np.ndarray | None]] = [[None] * len(futs) for futs in by_group]
+    pending = [fut for futs in by_group for fut in futs]
+    by_group.clear()  # the futures live only in `pending` and the iterator: a fetched tile is released
+    for fut in distributed.as_completed(pending):
+        g, j = where[fut.key]
+        parts[g][j] = fut.result()
+        fut.release()
+    pending.clear()
+    if not parts:
+        return np.zeros((0, *grid.shape))
+    return np.stack([functools.reduce(operator.add, [p for p in chain if p is not None]) for chain in parts])
 
 
 def open_client(scheduler: str, *, n_workers: int = 2, processes: bool = True) -> Any:
