@@ -179,7 +179,7 @@ def _collect(by_group: list[list[Any]], grid: Grid) -> np.ndarray:
     parts: list[list[np.ndarray | None]] = [[None] * len(futs) for futs in by_group]
     pending = [fut for futs in by_group for fut in futs]
     by_group.clear()  # the futures live only in `pending` and the iterator: a fetched tile is released
-    for fut in distributed.as_completed(pending):
+    for fut in distributed.as_completed(pending):  # type: ignore[no-untyped-call]
         g, j = where[fut.key]
         parts[g][j] = fut.result()
         fut.release()
