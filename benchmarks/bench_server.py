@@ -10,8 +10,10 @@ last acknowledged record until the published map holds it.
 Goals (issue 13): 20 clients + 10 reads/s for 5 minutes on 2 cores, no request fails, p99 POST
 latency under 100 ms, the map refreshed within 2 s of the last record.
 
-**Crash safety** (``--crash N``): clients POST while the server is killed with SIGKILL at random
-moments, N times; after each kill the database is read directly and compared with what the
+**Crash safety** (``--crash N``): a client POSTs the swarm's records at its rate (``--clients``
+robots, one record per second each, in batches of five) while the server is killed with SIGKILL
+at random moments (0.2-2 s after the first answer of each restart), N times, every kill during
+the upload; after each kill the database is read directly and compared with what the
 server acknowledged (every acknowledged record must be there; records in flight at the kill may
 be there too, unacknowledged, and are resent after the restart, idempotently). At the end the
 published map is compared bitwise with a batch build of the database's records.
@@ -180,7 +182,8 @@ def crash(args: argparse.Namespace, tmp: Path) -> None:
     server.start()
     acked: set[tuple[int, int]] = set()
     rng = np.random.default_rng(0)
-    pos, ok_rounds = 0, 0
+    pos, ok_rounds, during = 0, 0, 0
+    pause = 5.0 / (args.clients * 1.0)  # the swarm's rate: --clients robots, 1 record/s each, batches of 5
     for kill in range(args.crash):
         killer = threading.Timer(float(rng.uniform(0.2, 2.0)), server.kill)  # started at the first answer
         with httpx.Client(base_url=server.url, timeout=5.0) as c:
@@ -199,9 +202,11 @@ def crash(args: argparse.Namespace, tmp: Path) -> None:
                 pos += 1
                 if not killer.is_alive() and not killer.finished.is_set():
                     killer.start()
+                time.sleep(pause)
         if not killer.is_alive() and not killer.finished.is_set():
             killer.start()
         killer.join()
+        during += pos < len(batches)  # the kill fell while records were still being uploaded
         stored = RecordStore(server.db).keys()
         sent = acked | {(x["robot"], x["seq"]) for x in batches[min(pos, len(batches) - 1)][1]["records"]}
         good = acked <= stored <= sent
@@ -224,7 +229,8 @@ def crash(args: argparse.Namespace, tmp: Path) -> None:
     cols = RecordStore(server.db).columns()
     db_log = RobotLog.from_columns({k: v for k, v in cols.items() if k != "seq"})
     ref = build_map(db_log, domain, BuildParams(resolution=args.resolution))
-    print(f"{ok_rounds} of {args.crash} kills: every acknowledged record in the database")
+    print(f"{ok_rounds} of {args.crash} kills: every acknowledged record in the database; "
+          f"{during} of {args.crash} kills fell during the upload")
     print(f"after the last restart: database = acknowledged set: {RecordStore(server.db).keys() == acked}; "
           f"map = batch build of the database (bitwise p_free and AGVD): "
           f"{bool(np.array_equal(maps['p_free'], ref.p_free) and np.array_equal(maps['agvd'], ref.agvd.mask))}")

@@ -8,12 +8,12 @@ No kernel grows an array: every buffer is allocated once, before its loop, at it
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 __all__ = ["axis_marks", "distance_order", "feature_dist2", "homotopic_thinning", "place_marks", "prune_bridges"]
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def feature_dist2(free: np.ndarray, fy: np.ndarray, fx: np.ndarray, site: np.ndarray, py: int, px: int, h: float,
                   dist2: np.ndarray, dist: np.ndarray, label: np.ndarray) -> int:
     """Squared distance (cells^2, exact integers) from every free cell to its feature cell.
@@ -21,10 +21,12 @@ def feature_dist2(free: np.ndarray, fy: np.ndarray, fx: np.ndarray, site: np.nda
     `free` (uint8) flags the free cells; `fy`, `fx` (flat) are the row and column of each cell's
     nearest blocked cell (the Euclidean feature transform). `dist2` (int64), `dist` (float64,
     the distance times `h`) and `label` (int32, the `site` of the feature) are filled in place
-    (0, 0 and the cell's own site on blocked cells). Returns the largest `dist2`.
+    (0, 0 and the cell's own site on blocked cells). Returns the largest `dist2`. Rows run in
+    parallel (each cell is written by its own row only).
     """
-    top = 0
-    for y in range(py):
+    row_top = np.zeros(py, dtype=np.int64)
+    for y in prange(py):
+        best = 0
         for x in range(px):
             p = y * px + x
             if free[p] == 0:
@@ -40,9 +42,10 @@ def feature_dist2(free: np.ndarray, fy: np.ndarray, fx: np.ndarray, site: np.nda
             d = dy * dy + dx * dx
             dist2[p] = d
             dist[p] = np.sqrt(float(d)) * h
-            if d > top:
-                top = int(d)
-    return top
+            if d > best:
+                best = d
+        row_top[y] = best
+    return int(row_top.max()) if py > 0 else 0
 
 
 @njit(cache=True)
@@ -80,7 +83,48 @@ def _mark_one(p: int, q: int, y: int, x: int, k: int, ay: int, ax: int, by: int,
         anchor[c] = code
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _axis_row(y: int, free: np.ndarray, fy: np.ndarray, fx: np.ndarray, site: np.ndarray, dist2: np.ndarray,
+              n_interior: int, px: int, cos_max: float, min_d2: int, anchor: np.ndarray) -> int:
+    """:func:`axis_marks` on row `y`: it marks cells of rows `y` and ``y + 1`` only."""
+    hits = 0
+    for x in range(1, px - 1):
+        p = y * px + x
+        if free[p] == 0:
+            continue
+        ay = int(fy[p])
+        ax = int(fx[p])
+        a = site[ay * px + ax]
+        for k in range(2):
+            q = p + 1 if k == 0 else p + px
+            if free[q] == 0:
+                continue
+            by = int(fy[q])
+            bx = int(fx[q])
+            if by == ay and bx == ax:
+                continue
+            b = site[by * px + bx]
+            code = 1
+            ok = a != b and (1 <= a <= n_interior or 1 <= b <= n_interior)
+            if not ok:
+                code = 2
+                if dist2[p] < min_d2 or dist2[q] < min_d2:
+                    continue
+                my = y + 0.5 * k
+                mx = x + 0.5 * (1 - k)
+                uy = ay - my
+                ux = ax - mx
+                vy = by - my
+                vx = bx - mx
+                den = np.sqrt((uy * uy + ux * ux) * (vy * vy + vx * vx))
+                ok = den > 0 and (uy * vy + ux * vx) <= cos_max * den
+            if ok:
+                hits += 1
+                _mark_one(p, q, y, x, k, ay, ax, by, bx, anchor, code)
+    return hits
+
+
+@njit(cache=True, parallel=True)
 def axis_marks(free: np.ndarray, fy: np.ndarray, fx: np.ndarray, site: np.ndarray, dist2: np.ndarray,
                n_interior: int, py: int, px: int, cos_max: float, min_d2: int, anchor: np.ndarray) -> int:
     """Mark the GVD and the corridor axes: one free cell of every qualifying 4-adjacent free pair.
@@ -93,42 +137,15 @@ def axis_marks(free: np.ndarray, fy: np.ndarray, fx: np.ndarray, site: np.ndarra
     `min_d2` (a corridor lined on both sides, whatever its sites, and wider than a slot). The
     cell closer to the bisector of ``fp`` and ``fq`` is set in `anchor` (uint8, in place): 1 for
     a GVD edge, 2 for a corridor axis only. Returns the number of qualifying pairs.
+
+    Row ``y`` marks cells of rows ``y`` and ``y + 1`` only, so the even rows run in parallel,
+    then the odd ones; a mark keeps the lower code, so the result does not depend on the order.
     """
     hits = 0
-    for y in range(1, py - 1):
-        for x in range(1, px - 1):
-            p = y * px + x
-            if free[p] == 0:
-                continue
-            ay = int(fy[p])
-            ax = int(fx[p])
-            a = site[ay * px + ax]
-            for k in range(2):
-                q = p + 1 if k == 0 else p + px
-                if free[q] == 0:
-                    continue
-                by = int(fy[q])
-                bx = int(fx[q])
-                if by == ay and bx == ax:
-                    continue
-                b = site[by * px + bx]
-                code = 1
-                ok = a != b and (1 <= a <= n_interior or 1 <= b <= n_interior)
-                if not ok:
-                    code = 2
-                    if dist2[p] < min_d2 or dist2[q] < min_d2:
-                        continue
-                    my = y + 0.5 * k
-                    mx = x + 0.5 * (1 - k)
-                    uy = ay - my
-                    ux = ax - mx
-                    vy = by - my
-                    vx = bx - mx
-                    den = np.sqrt((uy * uy + ux * ux) * (vy * vy + vx * vx))
-                    ok = den > 0 and (uy * vy + ux * vx) <= cos_max * den
-                if ok:
-                    hits += 1
-                    _mark_one(p, q, y, x, k, ay, ax, by, bx, anchor, code)
+    for parity in range(2):
+        rows = (py - 2 - parity + 1) // 2
+        for r in prange(rows):
+            hits += _axis_row(1 + parity + 2 * r, free, fy, fx, site, dist2, n_interior, px, cos_max, min_d2, anchor)
     return hits
 
 

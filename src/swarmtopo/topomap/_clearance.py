@@ -39,6 +39,9 @@ from ..grid import Grid
 
 __all__ = ["ClearanceField", "cell_indices", "polyline_length"]
 
+#: Candidate squares examined at once by the point distance (points x k nearest).
+_QUERY_CELLS = 2_000_000
+
 
 def cell_indices(grid: Grid, x: np.ndarray | float, y: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
     """``(iy, ix)`` (int64) of the cells holding points of the grid rectangle, clamped to the grid.
@@ -272,25 +275,30 @@ class ClearanceField:
         half = 0.5 * h
         reach = h * math.sqrt(0.5) * (1 + 1e-9) + 1e-12
         n = self._sq_centres.shape[0]
-        k = min(16, n)
         pts = np.stack([x, y], axis=1)
-        dc, ic = self._kd.query(pts, k=k)
-        if k == 1:
-            dc, ic = dc[:, None], ic[:, None]
-        c = self._sq_centres[ic]
-        ddx = np.maximum(np.abs(x[:, None] - c[..., 0]) - half, 0.0)
-        ddy = np.maximum(np.abs(y[:, None] - c[..., 1]) - half, 0.0)
-        sq = np.hypot(ddx, ddy).min(axis=1)
-        best = np.minimum(best, sq)
-        if k < n:
-            # a square not among the k nearest centres could still be nearer: check exactly
-            unsure = np.flatnonzero(dc[:, -1] <= best + reach)
-            for j in unsure:
-                cand = self._sq_centres[self._kd.query_ball_point(pts[j], best[j] + reach)]
-                if cand.size:
-                    ex = np.maximum(np.abs(x[j] - cand[:, 0]) - half, 0.0)
-                    ey = np.maximum(np.abs(y[j] - cand[:, 1]) - half, 0.0)
-                    best[j] = min(best[j], float(np.hypot(ex, ey).min()))
+        todo = np.arange(x.size)
+        k = 16
+        while todo.size:
+            # the squares of the k nearest centres; one whose centre is farther than the best
+            # distance plus half a square's diagonal cannot be nearer, so a point is done once
+            # its k-th nearest centre is that far (or k covers every square)
+            k = min(k, n)
+            last = np.empty(todo.size)
+            step = max(1, _QUERY_CELLS // k)  # bounded memory: at most _QUERY_CELLS candidates at once
+            for a in range(0, todo.size, step):
+                sub = todo[a:a + step]
+                dc, ic = self._kd.query(pts[sub], k=k)
+                if k == 1:
+                    dc, ic = dc[:, None], ic[:, None]
+                c = self._sq_centres[ic]
+                ddx = np.maximum(np.abs(x[sub, None] - c[..., 0]) - half, 0.0)
+                ddy = np.maximum(np.abs(y[sub, None] - c[..., 1]) - half, 0.0)
+                best[sub] = np.minimum(best[sub], np.hypot(ddx, ddy).min(axis=1))
+                last[a:a + step] = dc[:, -1]
+            if k == n:
+                break
+            todo = todo[last <= best[todo] + reach]
+            k *= 4
         return self._snap(best)
 
     def _nearest(self, geoms: np.ndarray) -> np.ndarray:
