@@ -48,6 +48,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_simulate.py
 	PYTHONPATH=tests $(BIN)/python benchmarks/bench_pipeline.py
 	PYTHONPATH=tests $(BIN)/python benchmarks/bench_gvd.py
+	$(BIN)/python benchmarks/bench_edt.py
 	PYTHONPATH=tests $(BIN)/python benchmarks/bench_confidence.py --threads 2
 	$(BIN)/python benchmarks/bench_incremental.py
 	$(BIN)/python benchmarks/bench_server.py --minutes 0.5
