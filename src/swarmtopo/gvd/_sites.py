@@ -23,6 +23,7 @@ from .._digital import CROSS, interior_components
 from ..errors import ParameterError
 from ..grid import Grid
 from . import _kernels as _k
+from . import _site_kernels as _sk
 
 __all__ = ["WALL_NAMES", "blocked_sites", "node_kinds", "site_labels", "site_names", "validate_boundary", "validate_obstacles",
            "validate_unknown", "wall_edge_labels"]
@@ -53,8 +54,8 @@ def validate_obstacles(obstacles: object, grid: Grid) -> tuple[np.ndarray, int]:
         raise ParameterError(f"grid: expected a swarmtopo.grid.Grid, got {type(grid).__name__}")
     obs = _as_label_array(obstacles, "obstacles", grid.shape)
     n_o = int(obs.max(initial=0))
+    counts, *pairs = _sk.obstacle_scan(obs, max(n_o, 0))  # one pass: label counts, first bad pairs
     if n_o > 0:
-        counts = np.bincount(obs[obs > 0].ravel(), minlength=n_o + 1)
         missing = np.flatnonzero(counts[1:] == 0) + 1
         if missing.size:
             raise ParameterError(f"obstacles: labels must be 1..N_O without gaps; missing {missing[:5].tolist()}")
@@ -62,10 +63,8 @@ def validate_obstacles(obstacles: object, grid: Grid) -> tuple[np.ndarray, int]:
     if (edge > 0).any():
         raise ParameterError("obstacles: an interior obstacle (label > 0) touches the grid boundary; "
                              "obstacles touching the boundary must be labelled -1")
-    for a, b, axis in ((obs[:, :-1], obs[:, 1:], "x"), (obs[:-1, :], obs[1:, :], "y")):
-        bad = (a != 0) & (b != 0) & (a != b)
-        if bad.any():
-            iy, ix = np.argwhere(bad)[0]
+    for (iy, ix), axis in (((pairs[0], pairs[1]), "x"), ((pairs[2], pairs[3]), "y")):
+        if iy >= 0:
             raise ParameterError(f"obstacles: differently labelled occupied cells are 4-adjacent along {axis} "
                                  f"at (iy, ix) = ({iy}, {ix}); components must be 4-connected components")
     if (obs == -1).any():
@@ -93,17 +92,14 @@ def _free_4_neighbour(free: np.ndarray) -> np.ndarray:
 def validate_boundary(boundary: object, obs: np.ndarray) -> np.ndarray:
     """`boundary` as a contiguous int32 array consistent with `obs`, or ParameterError."""
     bnd = _as_label_array(boundary, "boundary", obs.shape)
-    free = obs == 0
-    if (bnd[free] != 0).any():
+    free_bad, pos_bad, wall_bad, iy, ix = _sk.boundary_scan(bnd, np.ascontiguousarray(obs, dtype=np.int32))
+    if free_bad:
         raise ParameterError("boundary: expected 0 on free cells (obstacles == 0)")
-    pos = bnd > 0
-    if (bnd[pos] != obs[pos]).any():
+    if pos_bad:
         raise ParameterError("boundary: a cell labelled i > 0 is not a cell of obstacle i")
-    if (obs[bnd == -1] != -1).any():
+    if wall_bad:
         raise ParameterError("boundary: a cell labelled -1 is not a wall-attached cell (obstacles == -1)")
-    need = (obs > 0) & _free_4_neighbour(free)
-    if (bnd[need] != obs[need]).any():
-        iy, ix = np.argwhere(need & (bnd != obs))[0]
+    if iy >= 0:
         raise ParameterError(f"boundary: obstacle cell (iy, ix) = ({iy}, {ix}) borders free space but is not on "
                              f"the boundary of obstacle {obs[iy, ix]}")
     return bnd

@@ -1,0 +1,107 @@
+"""The AGVD stage's input checks (one compiled pass) against whole-array numpy rules written here.
+
+The reference raises the first broken rule, in the checks' order, naming the first offending
+cell in row-major order; the checks must give the same message (or none) on random label arrays,
+valid and broken.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from swarmtopo.errors import ParameterError
+from swarmtopo.grid import Grid
+from swarmtopo.gvd._sites import validate_boundary, validate_obstacles
+
+
+def reference_obstacles(obs: np.ndarray) -> str | None:
+    n_o = int(obs.max(initial=0))
+    if n_o > 0:
+        counts = np.bincount(obs[obs > 0].ravel(), minlength=n_o + 1)
+        missing = np.flatnonzero(counts[1:] == 0) + 1
+        if missing.size:
+            return f"missing {missing[:5].tolist()}"
+    if (np.concatenate([obs[0], obs[-1], obs[:, 0], obs[:, -1]]) > 0).any():
+        return "touches the grid boundary"
+    for a, b, axis in ((obs[:, :-1], obs[:, 1:], "x"), (obs[:-1, :], obs[1:, :], "y")):
+        bad = (a != 0) & (b != 0) & (a != b)
+        if bad.any():
+            iy, ix = np.argwhere(bad)[0]
+            return f"along {axis} at (iy, ix) = ({iy}, {ix})"
+    return None
+
+
+def reference_boundary(bnd: np.ndarray, obs: np.ndarray) -> str | None:
+    free = obs == 0
+    if (bnd[free] != 0).any():
+        return "expected 0 on free cells"
+    pos = bnd > 0
+    if (bnd[pos] != obs[pos]).any():
+        return "is not a cell of obstacle i"
+    if (obs[bnd == -1] != -1).any():
+        return "is not a wall-attached cell"
+    near = np.zeros_like(free)
+    near[1:, :] |= free[:-1, :]
+    near[:-1, :] |= free[1:, :]
+    near[:, 1:] |= free[:, :-1]
+    near[:, :-1] |= free[:, 1:]
+    need = (obs > 0) & near
+    bad = need & (bnd != obs)
+    if bad.any():
+        iy, ix = np.argwhere(bad)[0]
+        return f"obstacle cell (iy, ix) = ({iy}, {ix}) borders free space"
+    return None
+
+
+def message(fn, *args) -> str | None:
+    try:
+        fn(*args)
+    except ParameterError as err:
+        return str(err)
+    return None
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(2, 9), st.integers(2, 9), st.integers(0, 2**32 - 1), st.sampled_from([0.3, 0.6, 0.9]))
+def test_obstacle_checks_match_the_numpy_rules(ny, nx, seed, density):
+    rng = np.random.default_rng(seed)
+    obs = np.where(rng.random((ny, nx)) < density, rng.integers(-1, 4, (ny, nx)), 0).astype(np.int32)
+    if rng.random() < 0.5:  # often valid at the border, so the later rules are reached
+        obs[0, :] = np.minimum(obs[0, :], 0)
+        obs[-1, :] = np.minimum(obs[-1, :], 0)
+        obs[:, 0] = np.minimum(obs[:, 0], 0)
+        obs[:, -1] = np.minimum(obs[:, -1], 0)
+    ref = reference_obstacles(obs)
+    got = message(validate_obstacles, obs, Grid(0.1, (0.0, 0.0), obs.shape))
+    if ref is None:  # the -1 components rule comes last and is not redone here
+        assert got is None or "does not touch the grid boundary" in got
+    else:
+        assert got is not None and ref in got, (ref, got)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(2, 9), st.integers(2, 9), st.integers(0, 2**32 - 1))
+def test_boundary_checks_match_the_numpy_rules(ny, nx, seed):
+    rng = np.random.default_rng(seed)
+    obs = np.where(rng.random((ny, nx)) < 0.5, rng.integers(-1, 3, (ny, nx)), 0).astype(np.int32)
+    bnd = np.where(rng.random((ny, nx)) < 0.8, obs, rng.integers(-1, 3, (ny, nx))).astype(np.int32)
+    ref = reference_boundary(bnd, obs)
+    got = message(validate_boundary, bnd, obs)
+    assert (got is None) == (ref is None), (ref, got)
+    if ref is not None:
+        assert ref in got, (ref, got)
+
+
+def test_a_valid_map_passes_both_checks():
+    obs = np.zeros((6, 7), np.int32)
+    obs[2:4, 2:4] = 1
+    obs[0, :] = -1
+    bnd = np.where((obs == 1) | (obs == -1), obs, 0).astype(np.int32)
+    o, n = validate_obstacles(obs, Grid(0.1, (0.0, 0.0), obs.shape))
+    assert n == 1 and np.array_equal(o, obs)
+    assert np.array_equal(validate_boundary(bnd, o), bnd)
+    with pytest.raises(ParameterError, match=r"obstacle cell \(iy, ix\) = \(2, 2\) borders free space"):
+        validate_boundary(np.where(obs == 1, 0, bnd).astype(np.int32), o)
