@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+from numba import njit
 from scipy import ndimage
 
 from .._digital import CROSS, interior_components
@@ -79,13 +80,43 @@ class Cores:
 
 
 def _component_at(values: np.ndarray, level: float, cell: tuple[int, int]) -> np.ndarray | None:
-    """(ny, nx) bool 4-component of ``{values > level}`` holding `cell`, or None if `cell` is not in it."""
-    above = values > level
-    if not above[cell]:
+    """(ny, nx) bool 4-component of ``{values > level}`` holding `cell`, or None if `cell` is not in it.
+
+    A flood fill from `cell` (it visits the component only, not the whole grid: a map's
+    features call this hundreds of times), the same cells as ``ndimage.label`` with
+    :data:`~swarmtopo._digital.CROSS`.
+    """
+    if not values[cell] > level:
         return None
-    comp, _ = ndimage.label(above, structure=CROSS)
-    mask: np.ndarray = comp == comp[cell]
+    if values.dtype != np.float64:  # numpy's own comparison (a float level is weak against float32)
+        comp, _ = ndimage.label(values > level, structure=CROSS)
+        same: np.ndarray = comp == comp[cell]
+        return same
+    mask = np.zeros(values.shape, dtype=np.bool_)
+    _flood(np.ascontiguousarray(values), float(level), int(cell[0]), int(cell[1]), mask)
     return mask
+
+
+@njit(cache=True)
+def _flood(values: np.ndarray, level: float, y0: int, x0: int, mask: np.ndarray) -> None:  # pragma: no cover - numba
+    """Set in `mask` the 4-component of ``values > level`` holding ``(y0, x0)`` (which is in it)."""
+    ny, nx = values.shape
+    stack = np.empty(ny * nx, dtype=np.int64)
+    mask[y0, x0] = True
+    stack[0] = y0 * nx + x0
+    sp = 1
+    while sp > 0:
+        sp -= 1
+        p = stack[sp]
+        y = p // nx
+        x = p - y * nx
+        for k in range(4):
+            yy = y + (1 if k == 0 else -1 if k == 1 else 0)
+            xx = x + (1 if k == 2 else -1 if k == 3 else 0)
+            if 0 <= yy < ny and 0 <= xx < nx and not mask[yy, xx] and values[yy, xx] > level:
+                mask[yy, xx] = True
+                stack[sp] = yy * nx + xx
+                sp += 1
 
 
 def _core_of(values: np.ndarray, j: int, features: Sequence[FeatureLike], deaths: dict[int, tuple[int, int]]
