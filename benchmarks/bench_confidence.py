@@ -19,9 +19,8 @@ Goal (issue 9): the build with its confidence within 3x the paper build.
 from __future__ import annotations
 
 import argparse
-import time
-from collections.abc import Callable
-from typing import Any
+
+from _timing import time_call  # beside this script
 
 from swarmtopo.confidence import ConfidenceParams, bootstrap_features
 from swarmtopo.domain import domain_grid, load_domain
@@ -29,16 +28,6 @@ from swarmtopo.probability import coverage_map, probability_map, rescale_score, 
 from swarmtopo.segmentation import segment_obstacles
 from swarmtopo.swarm import SimulationParams, simulate
 from swarmtopo.topology import persistent_homology
-
-
-def best_of(repeat: int, fn: Callable[[], Any]) -> tuple[float, Any]:
-    """The smallest wall time of `repeat` calls of `fn`, and its last result."""
-    best, out = float("inf"), None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def main() -> None:
@@ -58,15 +47,15 @@ def main() -> None:
     robot_score_tiles(log.mean[:50], log.cov[:50], log.robot[:50], grid)
 
     t = {}
-    t["probability map"], pmap = best_of(r, lambda: probability_map(log.mean, log.cov, grid))
-    t["persistent homology"], bc = best_of(r, lambda: persistent_homology(pmap.p_free))
-    t["segmentation"], _ = best_of(r, lambda: segment_obstacles(pmap.p_free, alpha=bc.alpha_opt))
-    t["score tiles"], tiles = best_of(r, lambda: robot_score_tiles(log.mean, log.cov, log.robot, grid))
+    t["probability map"], pmap = time_call(repeat=r, fn=lambda: probability_map(log.mean, log.cov, grid))
+    t["persistent homology"], bc = time_call(repeat=r, fn=lambda: persistent_homology(pmap.p_free))
+    t["segmentation"], _ = time_call(repeat=r, fn=lambda: segment_obstacles(pmap.p_free, alpha=bc.alpha_opt))
+    t["score tiles"], tiles = time_call(repeat=r, fn=lambda: robot_score_tiles(log.mean, log.cov, log.robot, grid))
     score = tiles.total()
     p, _ = rescale_score(score)
-    t["coverage"], cov = best_of(r, lambda: coverage_map(score, log.mean, log.cov, log.robot, log.t, grid))
-    t["barcode with cells"], bcl = best_of(r, lambda: persistent_homology(p, locations=True))
-    t["bootstrap"], boot = best_of(r, lambda: bootstrap_features(
+    t["coverage"], cov = time_call(repeat=r, fn=lambda: coverage_map(score, log.mean, log.cov, log.robot, log.t, grid))
+    t["barcode with cells"], bcl = time_call(repeat=r, fn=lambda: persistent_homology(p, locations=True))
+    t["bootstrap"], boot = time_call(repeat=r, fn=lambda: bootstrap_features(
         tiles, p, bcl, sigma_eff_cells=cov.sigma_eff_m / grid.resolution, params=params, n_threads=args.threads))
 
     paper = t["probability map"] + t["persistent homology"] + t["segmentation"]

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numba
 import numpy as np
+from _timing import best  # beside this script
 
 from _reference.csv_reader import read_csv as baseline_read_csv
 from swarmtopo.logs import RobotLog, read_log, write_log
@@ -35,15 +36,6 @@ def make_log(rows: int, seed: int = 0) -> RobotLog:
     cov[:, 0, 0] = cov[:, 1, 1] = rng.random(robot.size) * 1e-3
     cov[:, 0, 1] = cov[:, 1, 0] = 0.1 * cov[:, 0, 0]
     return RobotLog(robot, t, mean, cov, mean + rng.normal(0, 0.01, mean.shape), {"seed": seed})
-
-
-def best(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:

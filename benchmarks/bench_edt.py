@@ -14,13 +14,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import numba
 import numpy as np
+from _timing import best  # beside this script
 from scipy import ndimage
 
 HERE = Path(__file__).resolve().parent
@@ -31,31 +29,20 @@ from bench_gvd import peer_map  # noqa: E402
 from swarmtopo._edt import distance_and_feature_transform, feature_transform  # noqa: E402
 
 
-def best_of(fn: Callable[[], Any], repeat: int = 5) -> float:
-    """Best wall-clock seconds of `repeat` calls of `fn` after one warm-up call."""
-    fn()
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def bench(n: int) -> None:
     """Print the times and ratios at n^2 cells."""
     free = np.pad(~peer_map(n), 1, constant_values=False)
     ref_d, ref_i = ndimage.distance_transform_edt(free, return_indices=True)
     dist, ind = distance_and_feature_transform(free)
     assert np.array_equal(ind, ref_i) and np.array_equal(dist, ref_d)
-    sp_both = best_of(lambda: ndimage.distance_transform_edt(free, return_indices=True))
-    sp_ind = best_of(lambda: ndimage.distance_transform_edt(free, return_distances=False, return_indices=True))
+    sp_both = best(lambda: ndimage.distance_transform_edt(free, return_indices=True), 5, warmup=True)
+    sp_ind = best(lambda: ndimage.distance_transform_edt(free, return_distances=False, return_indices=True), 5, warmup=True)
     threads = numba.get_num_threads()
     for nt in sorted({1, threads}):
         numba.set_num_threads(nt)
         try:
-            ours_both = best_of(lambda: distance_and_feature_transform(free))
-            ours_ind = best_of(lambda: feature_transform(free))
+            ours_both = best(lambda: distance_and_feature_transform(free), 5, warmup=True)
+            ours_ind = best(lambda: feature_transform(free), 5, warmup=True)
         finally:
             numba.set_num_threads(threads)
         print(f"{n}^2 threads={nt}: indices only scipy {sp_ind:.3f} s, ours {ours_ind:.3f} s "

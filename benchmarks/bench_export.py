@@ -13,8 +13,9 @@ from __future__ import annotations
 import argparse
 import json
 import tempfile
-import time
 from pathlib import Path
+
+from _timing import best  # beside this script
 
 from swarmtopo.domain import load_domain
 from swarmtopo.export import FORMATS, export_folder
@@ -22,15 +23,6 @@ from swarmtopo.pipeline import build_from_occupancy, occupancy_for, write_output
 from swarmtopo.topomap import TopoMap, graph_to_geojson, graph_to_json, obstacle_polygons, write_graph_files
 
 DEFAULT_MAP = Path(__file__).resolve().parents[2] / "shared" / "maps" / "depot.yaml"
-
-
-def _best(fn, repeat: int = 3) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
@@ -48,17 +40,17 @@ def main() -> None:
           f"{g.number_of_edges()} edges, {cells} edge cells")
     with tempfile.TemporaryDirectory() as tmp:
         polys = obstacle_polygons(tm.obstacles, tm.grid)
-        t_files = _best(lambda: write_graph_files(g, tmp, obstacles=polys))
-        t_poly = _best(lambda: obstacle_polygons(tm.obstacles, tm.grid))
+        t_files = best(lambda: write_graph_files(g, tmp, obstacles=polys))
+        t_poly = best(lambda: obstacle_polygons(tm.obstacles, tm.grid))
         docs = (graph_to_json(g), graph_to_geojson(g, obstacles=polys))
-        t_new = _best(lambda: [json.dumps(d, allow_nan=False, separators=(",", ":")) for d in docs])
+        t_new = best(lambda: [json.dumps(d, allow_nan=False, separators=(",", ":")) for d in docs])
 
         def old() -> None:
             for d in docs:
                 with open(Path(tmp) / "old.json", "w") as fh:
                     json.dump(d, fh, allow_nan=False)
 
-        t_old = _best(old)
+        t_old = best(old)
         print(f"write_graph_files (3 files, {len(polys)} obstacle polygons): {t_files:.3f} s; "
               f"obstacle polygons {t_poly:.3f} s")
         print(f"JSON encoding of topomap.json + topomap.geojson: {t_new:.3f} s (json.dumps) against "
@@ -66,7 +58,7 @@ def main() -> None:
         out = Path(tmp) / "build"
         write_outputs(result, out, figures=False)
         for fmt in FORMATS:
-            t = _best(lambda fmt=fmt: export_folder(out, fmt, Path(tmp) / fmt), repeat=1)
+            t = best(lambda fmt=fmt: export_folder(out, fmt, Path(tmp) / fmt), repeat=1)
             print(f"export --format {fmt}: {t:.3f} s")
 
 

@@ -21,11 +21,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from _timing import time_call_cpu  # beside this script
 
 from _reference.wave import python_wave  # tests/_reference: run with PYTHONPATH=tests
 from swarmtopo import gvd
@@ -33,19 +33,6 @@ from swarmtopo.domain import load_domain, rasterize
 from swarmtopo.grid import Grid
 from swarmtopo.gvd import _sites, _wave
 from swarmtopo.segmentation import segment_occupancy
-
-
-def time_call_cpu(fn: Callable[[], Any], *, repeat: int = 1) -> tuple[float, float, Any]:
-    """Best wall time and best process CPU time (s) over `repeat` calls, and the last result."""
-    best_wall = best_cpu = float("inf")
-    out = None
-    for _ in range(repeat):
-        c0 = time.process_time()
-        t0 = time.perf_counter()
-        out = fn()
-        best_wall = min(best_wall, time.perf_counter() - t0)
-        best_cpu = min(best_cpu, time.process_time() - c0)
-    return best_wall, best_cpu, out
 
 
 def _segment(occupied: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -18,10 +18,10 @@ import argparse
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+from _timing import best  # beside this script
 from bench_gvd import peer_map  # the script's folder, benchmarks/, is on sys.path
 from scipy import ndimage
 
@@ -40,15 +40,6 @@ def write_map(folder: Path, n: int) -> Path:
     yaml.write_text("image: bench.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
                     "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
     return yaml
-
-
-def best(fn, repeat: int = 3) -> float:
-    t = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        t = min(t, time.perf_counter() - t0)
-    return t
 
 
 def main(argv: list[str] | None = None) -> int:

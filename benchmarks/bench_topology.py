@@ -14,11 +14,10 @@ from __future__ import annotations
 import argparse
 import resource
 import sys
-import time
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from _timing import time_call, time_call_cpu  # beside this script
 
 from _reference.flag_complex import flag_complex_persistence  # tests/_reference: run with PYTHONPATH=tests
 from swarmtopo.segmentation import segment_obstacles
@@ -58,26 +57,6 @@ def _peak_rss_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def time_call(fn: Callable[[], Any], *, repeat: int = 1) -> tuple[float, Any]:
-    """Best wall time (s) over `repeat` calls of `fn` and the last result."""
-    wall, _cpu, out = time_call_cpu(fn, repeat=repeat)
-    return wall, out
-
-
-def time_call_cpu(fn: Callable[[], Any], *, repeat: int = 1) -> tuple[float, float, Any]:
-    """Best wall time and best process CPU time (s) over `repeat` calls, and the last result.
-
-    CPU time is less sensitive to other processes competing for the cores (single-threaded code).
-    """
-    best_wall = best_cpu = float("inf")
-    out = None
-    for _ in range(repeat):
-        c0 = time.process_time()
-        t0 = time.perf_counter()
-        out = fn()
-        best_wall = min(best_wall, time.perf_counter() - t0)
-        best_cpu = min(best_cpu, time.process_time() - c0)
-    return best_wall, best_cpu, out
 
 
 def bench_size(n: int, *, flag: bool = True, gudhi_cubical: bool = True, repeat: int = 1) -> dict:

@@ -6,19 +6,17 @@ Header ``robot,t,x,y,var_x,cov_xy,var_y[,true_x,true_y]``, ``# swarmtopo {json}`
 
 from __future__ import annotations
 
-import io
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 
-from swarmtopo._io import atomic_write
 from swarmtopo.errors import LogFormatError
 from swarmtopo.logs._model import REQUIRED_COLUMNS, TRUE_COLUMNS, RobotLog, from_columns
 
-__all__ = ["read_csv", "write_csv"]
+__all__ = ["read_csv"]
 
 _META_PREFIX = "swarmtopo "
 
@@ -113,19 +111,3 @@ def _first_data_line(text: str) -> int:
         if line.strip() and not line.strip().startswith("#"):
             return i
     return 0
-
-
-def write_csv(log: RobotLog, path: Path, meta: str) -> Path:
-    """Write `log` atomically as CSV, with `meta` (a JSON string) in the first comment line."""
-    cols = log.columns()
-
-    def write(fh: IO[Any]) -> None:
-        fh.write(f"# {_META_PREFIX}{meta}\n")
-        fh.write(",".join(cols) + "\n")
-        buf = io.StringIO()
-        table = np.column_stack([c.astype(np.float64) for c in cols.values()])
-        fmt = ["%d"] + ["%.17g"] * (table.shape[1] - 1)
-        np.savetxt(buf, table, fmt=fmt, delimiter=",")
-        fh.write(buf.getvalue())
-
-    return atomic_write(path, write)

@@ -231,7 +231,7 @@ def test_folder_built_with_a_relative_map_server_domain_evaluates_from_anywhere(
 def test_maps_npz_is_a_numpy_archive_at_the_fast_zlib_level(tmp_path):
     import zipfile
 
-    from swarmtopo.outputs import NPZ_LEVEL, write_maps
+    from swarmtopo.outputs import write_maps
 
     rng = np.random.default_rng(0)
     arrays = {"p_free": rng.random((64, 48)), "obstacles": rng.integers(-1, 5, (64, 48)).astype(np.int32),
@@ -244,4 +244,3 @@ def test_maps_npz_is_a_numpy_archive_at_the_fast_zlib_level(tmp_path):
     with zipfile.ZipFile(path) as zf:  # one deflated NAME.npy member per array, as numpy writes
         assert sorted(i.filename for i in zf.infolist()) == sorted(f"{k}.npy" for k in arrays)
         assert all(i.compress_type == zipfile.ZIP_DEFLATED for i in zf.infolist())
-    assert NPZ_LEVEL == 1

@@ -29,15 +29,17 @@ def test_component_at_is_the_4_component_of_the_cell(ny, nx, seed, smooth, q, dt
     assert np.array_equal(got, labels == labels[cell])
 
 
-def test_a_spiral_component_is_followed_to_its_end():
-    # one long 4-connected corridor winding through the grid: the fill must reach every cell of
-    # it and nothing across the walls, however deep its stack
+def test_a_serpentine_corridor_is_followed_to_its_end():
+    # one 4-connected corridor winding through the whole grid (rows joined at alternate ends),
+    # beside a column it never touches: the fill takes every cell of the corridor and no other
     n = 41
     values = np.zeros((n, n))
-    values[::4, :] = 1.0
-    values[:, ::4] = 0.0
-    for r in range(0, n, 8):
-        values[r:r + 4, 0] = 1.0 if r + 4 < n else values[r:r + 4, 0]
+    values[0:n:2, 1:n - 2] = 1.0  # 21 rows of n - 3 cells
+    for r in range(0, n - 2, 2):
+        values[r + 1, n - 3 if (r // 2) % 2 == 0 else 1] = 1.0  # 20 joints
+    values[:, n - 1] = 1.0  # the separate column (column n - 2 stays zero)
     got = _component_at(values, 0.5, (0, 1))
-    labels, _ = ndimage.label(values > 0.5, structure=CROSS)
+    labels, count = ndimage.label(values > 0.5, structure=CROSS)
+    assert count == 2
     assert np.array_equal(got, labels == labels[0, 1])
+    assert int(got.sum()) == 21 * (n - 3) + 20 and not got[:, n - 1].any()

@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import operator
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -148,17 +149,16 @@ def dask_score_tiles(log: RobotLog, grid: Grid, params: BuildParams, client: Any
     if not workers:
         raise ParameterError("--dask: the cluster has no workers")
     plan_chains = chains(plan, len(workers))
-    data: dict[int, list[Any]] = {}  # one scatter per worker: its partitions' records, in chain order
+    feeds: dict[int, Iterator[Any]] = {}  # one scatter per worker: its partitions' records, in chain order
     for w in range(len(workers)):
-        mine = [(a, b) for cw, _, runs in plan_chains if cw == w for a, b in runs]
-        arrays = [x for a, b in mine for x in (mean[a:b], cov[a:b])]
-        data[w] = list(client.scatter(arrays, workers=[workers[w]], hash=False)) if arrays else []
+        arrays = [x for cw, _, runs in plan_chains if cw == w for a, b in runs for x in (mean[a:b], cov[a:b])]
+        feeds[w] = iter(client.scatter(arrays, workers=[workers[w]], hash=False) if arrays else [])
     by_group: list[list[Any]] = [[] for _ in range(plan.n_groups)]
     for w, g, runs in plan_chains:
         where = [workers[w]]
         tile: Any = None
         for _ in runs:
-            m, c = data[w].pop(0), data[w].pop(0)
+            m, c = next(feeds[w]), next(feeds[w])
             tile = client.submit(_accumulate_partition, tile, m, c, grid, prob.support_sigmas, prob.truncate,
                                  workers=where, allow_other_workers=False, pure=False)
         by_group[g].append(tile)
