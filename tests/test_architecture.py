@@ -17,7 +17,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "swarmtopo"
 #: Layers, lowest first. A module may import from its own layer and the layers before it.
 LAYERS: list[tuple[str, ...]] = [
     ("errors",),
-    ("_version", "_validate", "_gate", "grid", "_io", "_digital", "_edt", "outputs"),
+    ("_version", "_validate", "_gate", "grid", "_io", "_digital", "_edt", "_zip", "outputs"),
     ("domain",),
     ("logs",),
     ("swarm",),

@@ -9,7 +9,6 @@ Every file is written atomically (a temporary name, then a rename).
 from __future__ import annotations
 
 import json
-import zipfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, cast
@@ -19,6 +18,7 @@ import numpy as np
 from ._gate import MAX_TEXT_BYTES, load_json, read_npz, read_text
 from ._io import atomic_write, json_default
 from ._validate import _short_repr, check_int, check_number
+from ._zip import write_npz
 from .errors import ParameterError, SwarmtopoError
 from .grid import Grid
 
@@ -74,20 +74,18 @@ def write_summary(out_dir: str | Path, summary: Mapping[str, Any]) -> Path:
 
 
 #: zlib level of ``maps.npz``. On the 2000^2 map of ``benchmarks/bench_occupancy.py`` level 1 took
-#: 0.54 s for 7.4 MB against 1.11 s for 6.1 MB at numpy's level (zlib's default, 6).
+#: 0.54 s for 7.4 MB against 1.11 s for 6.1 MB at numpy's level (zlib's default, 6), on one core.
 NPZ_LEVEL = 1
 
 
 def savez(fh: Any, arrays: Mapping[str, np.ndarray], *, level: int = NPZ_LEVEL) -> None:
-    """``numpy.savez_compressed`` of `arrays` into the binary file `fh` at zlib `level`.
+    """``numpy.savez_compressed`` of `arrays` into the binary file `fh` at zlib `level`, on every core.
 
-    The same archive layout as numpy's (one ``NAME.npy`` member per array, deflated, ZIP64), so
-    ``numpy.load`` reads it; numpy's own function offers no compression level.
+    The same archive layout as numpy's (one deflated ``NAME.npy`` member per array), so
+    ``numpy.load`` reads it; the members are deflated in pieces on a thread pool
+    (:func:`swarmtopo._zip.write_npz`), and the same arrays give the same bytes.
     """
-    with zipfile.ZipFile(fh, mode="w", compression=zipfile.ZIP_DEFLATED, compresslevel=level) as zf:
-        for name, arr in arrays.items():
-            with zf.open(f"{name}.npy", mode="w", force_zip64=True) as member:
-                np.lib.format.write_array(member, np.asanyarray(arr), allow_pickle=False)
+    write_npz(fh, arrays, level=level)
 
 
 def write_maps(out_dir: str | Path, arrays: Mapping[str, np.ndarray]) -> Path:

@@ -129,7 +129,11 @@ def test_evidence_from_segmentation():
     state[labels != 0] = 1
     state[3:, :2] = 2
     boot = boot_with([((1, 1), 0.97), ((2, 2), 0.6), ((0, 5), 0.2), ((4, 0), 0.7), ((5, 7), 0.0005), ((4, 6), 0.55)])
-    seg = SimpleNamespace(labels=labels, state=state, feature_index=(0, 5))
+    held = np.zeros((6, 8), bool)
+    held[0, 4:6] = True  # a candidate hole the roadmap avoids: unknown in state, explored all the same
+    state[held] = 2
+    seg = SimpleNamespace(labels=labels, state=state, feature_index=(0, 5),
+                          explored_state=np.where(held, 0, state).astype(np.int8))
     ev = evidence_from_segmentation(boot, seg, grid)
     assert [e.label for e in ev] == [1, 2, 0, 0]  # feature 1 lies in obstacle 1: the same obstacle
     one, two, free, unknown = ev
@@ -148,11 +152,12 @@ def test_inconsistent_segmentation_is_refused():
     boot = boot_with([((1, 1), 0.9)])
     for index in ((), (3,), (0, 0)):
         with pytest.raises(ParameterError, match="feature_index: expected one index"):
-            evidence_from_segmentation(boot, SimpleNamespace(labels=labels, state=labels, feature_index=index), grid)
+            evidence_from_segmentation(boot, SimpleNamespace(labels=labels, state=labels, explored_state=labels, feature_index=index), grid)
     with pytest.raises(ParameterError, match="labels: expected shape"):
-        evidence_from_segmentation(boot, SimpleNamespace(labels=labels[:2], state=labels, feature_index=(0,)), grid)
+        evidence_from_segmentation(boot, SimpleNamespace(labels=labels[:2], state=labels, explored_state=labels, feature_index=(0,)), grid)
     with pytest.raises(ParameterError, match="state: expected an integer array"):
-        evidence_from_segmentation(boot, SimpleNamespace(labels=labels, state=labels * 1.0, feature_index=(0,)), grid)
+        bad = SimpleNamespace(labels=labels, state=labels * 1.0, explored_state=labels * 1.0, feature_index=(0,))
+        evidence_from_segmentation(boot, bad, grid)
 
 
 def test_evidence_from_maps_without_feature_index_uses_death_cells():

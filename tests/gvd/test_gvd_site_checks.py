@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from swarmtopo.errors import ParameterError
 from swarmtopo.grid import Grid
-from swarmtopo.gvd._sites import validate_boundary, validate_obstacles
+from swarmtopo.gvd._sites import site_labels, validate_boundary, validate_obstacles, wall_edge_labels
 
 
 def reference_obstacles(obs: np.ndarray) -> str | None:
@@ -105,3 +105,33 @@ def test_a_valid_map_passes_both_checks():
     assert np.array_equal(validate_boundary(bnd, o), bnd)
     with pytest.raises(ParameterError, match=r"obstacle cell \(iy, ix\) = \(2, 2\) borders free space"):
         validate_boundary(np.where(obs == 1, 0, bnd).astype(np.int32), o)
+
+
+def reference_site_labels(obs: np.ndarray, n_o: int) -> np.ndarray:
+    """The padded site labels from wall_edge_labels (the numpy rule the evaluation uses too)."""
+    ny, nx = obs.shape
+    site = np.zeros((ny + 2, nx + 2), dtype=np.int32)
+    site[:, 0], site[:, -1] = n_o + 4, n_o + 2  # west, east
+    site[0, :], site[-1, :] = n_o + 1, n_o + 3  # south, north
+    inner = site[1:-1, 1:-1]
+    inner[obs > 0] = obs[obs > 0]
+    edge = wall_edge_labels(obs)
+    inner[edge > 0] = edge[edge > 0] + n_o
+    return site
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 14), st.integers(1, 14), st.integers(0, 2**32 - 1), st.floats(0.0, 0.9))
+def test_site_labels_match_the_wall_edge_rule(ny, nx, seed, wall):
+    rng = np.random.default_rng(seed)
+    obs = np.where(rng.random((ny, nx)) < wall, -1, 0).astype(np.int32)  # walls, some not on the border
+    obs[rng.random((ny, nx)) < 0.1] = 1
+    obs[rng.random((ny, nx)) < 0.05] = 2
+    np.testing.assert_array_equal(site_labels(obs, 2), reference_site_labels(obs, 2))
+
+
+def test_site_labels_break_ties_south_east_north_west():
+    obs = np.full((5, 5), -1, dtype=np.int32)  # one component touching all four edges
+    got = site_labels(obs, 0)[1:-1, 1:-1]
+    assert got[2, 2] == 1 and got[0, 4] == 1 and got[2, 4] == 2 and got[4, 2] == 3 and got[2, 0] == 4
+    np.testing.assert_array_equal(site_labels(obs, 0), reference_site_labels(obs, 0))

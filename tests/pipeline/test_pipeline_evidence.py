@@ -119,7 +119,8 @@ def test_state_is_three_valued_and_consistent_with_the_obstacles(evidence):
     np.testing.assert_array_equal(state_map(maps), state)
     coverage = maps["coverage"]
     assert coverage.dtype == np.float64 and coverage.min() >= 0.0 and coverage.max() <= 1.0
-    area = sum(r["area_m2"] for r in summary["unknown_regions"])
+    area = sum(r["area_m2"] for r in summary["unknown_regions"])  # the unknown regions and the candidate holes
+    area += summary["confidence_model"]["candidate_holes_m2"]
     assert area == pytest.approx(np.count_nonzero(state == 2) * RESOLUTION ** 2, rel=1e-9)
 
 

@@ -40,6 +40,10 @@ class SegmentationLike(Protocol):
     def feature_index(self) -> tuple[int, ...]:
         """The feature (index into ``boot.features``) of each obstacle ``1..N``."""
 
+    @property
+    def explored_state(self) -> np.ndarray:
+        """(ny, nx) int: ``state`` with the explored candidate holes as free (0)."""
+
 
 def _map(a: object, name: str, grid: Grid) -> np.ndarray:
     arr = check_array(a, name, shape=grid.shape)
@@ -55,8 +59,12 @@ def _centroid(iy: np.ndarray, ix: np.ndarray, grid: Grid) -> tuple[float, float]
 
 def evidence_from_segmentation(boot: FeatureBootstrap, segmentation: SegmentationLike, grid: Grid
                                ) -> tuple[ObstacleEvidence, ...]:
-    """:func:`evidence_from_maps` of a segmentation's ``labels``, ``state`` and ``feature_index``."""
-    return evidence_from_maps(boot, segmentation.labels, segmentation.state, grid,
+    """:func:`evidence_from_maps` of a segmentation's ``labels``, ``explored_state`` and ``feature_index``.
+
+    ``explored_state`` is ``state`` with the candidate holes that the roadmap avoids given back
+    as free: they are explored, and their ``q`` stays in the count's distribution.
+    """
+    return evidence_from_maps(boot, segmentation.labels, segmentation.explored_state, grid,
                               feature_index=segmentation.feature_index)
 
 

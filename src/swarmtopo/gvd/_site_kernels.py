@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["boundary_scan", "obstacle_scan"]
+__all__ = ["boundary_scan", "fill_sites", "obstacle_scan"]
 
 
 @njit(cache=True)
@@ -72,3 +72,64 @@ def boundary_scan(bnd: np.ndarray, obs: np.ndarray) -> tuple[bool, bool, bool, i
             if o > 0 and fy < 0 and b != o and borders_free:
                 fy, fx = y, x
     return free_bad, pos_bad, wall_bad, fy, fx
+
+
+@njit(cache=True)
+def fill_sites(obs: np.ndarray, n_o: int, site: np.ndarray) -> None:
+    """The inner cells of the padded site array: ``site[1 + y, 1 + x]`` from ``obs[y, x]``.
+
+    `obs` is a C-contiguous (ny, nx) int32 label array (0 free, ``1..n_o``, -1 wall cells);
+    `site` the (ny + 2, nx + 2) int32 array whose frame is already set. A free cell gets 0, an
+    obstacle cell its label, and a wall cell ``n_o + k`` with ``k`` the grid edge of
+    :func:`~swarmtopo.gvd._sites.wall_edge_labels` (1 south, 2 east, 3 north, 4 west: the
+    nearest of the edges its 4-connected component of -1 cells touches, ties in that order; 1
+    for a component touching none). The components are found by a flood fill from the wall
+    cells on the grid's border, so only wall cells are visited twice.
+    """
+    ny, nx = obs.shape
+    comp = np.zeros((ny, nx), dtype=np.int32)
+    touch = np.zeros((2 * (ny + nx) + 1, 4), dtype=np.bool_)  # each component holds a border cell
+    for y in range(ny):
+        for x in range(nx):
+            v = obs[y, x]
+            site[1 + y, 1 + x] = v if v > 0 else 0
+    stack = np.empty(max(ny * nx, 1), dtype=np.int64)
+    n = 0
+    for y in range(ny):
+        for x in range(nx):
+            if obs[y, x] != -1 or comp[y, x] != 0 or not (y == 0 or x == 0 or y == ny - 1 or x == nx - 1):
+                continue
+            n += 1
+            comp[y, x] = n
+            top = 0
+            stack[top] = y * nx + x
+            top += 1
+            while top:
+                top -= 1
+                cy, cx = divmod(stack[top], nx)
+                if cy == 0:
+                    touch[n, 0] = True
+                if cx == nx - 1:
+                    touch[n, 1] = True
+                if cy == ny - 1:
+                    touch[n, 2] = True
+                if cx == 0:
+                    touch[n, 3] = True
+                for dy, dx in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+                    yy, xx = cy + dy, cx + dx
+                    if 0 <= yy < ny and 0 <= xx < nx and obs[yy, xx] == -1 and comp[yy, xx] == 0:
+                        comp[yy, xx] = n
+                        stack[top] = yy * nx + xx
+                        top += 1
+    for y in range(ny):
+        for x in range(nx):
+            if obs[y, x] != -1:
+                continue
+            k = comp[y, x]
+            best, edge = 1 << 40, 1
+            if k > 0:
+                d = (y, nx - 1 - x, ny - 1 - y, x)
+                for e in range(4):
+                    if touch[k, e] and d[e] < best:
+                        best, edge = d[e], e + 1
+            site[1 + y, 1 + x] = n_o + edge

@@ -171,11 +171,8 @@ def site_labels(obs: np.ndarray, n_o: int) -> np.ndarray:
     site[:, -1] = east
     site[0, :] = south
     site[-1, :] = north
-    inner = site[1:-1, 1:-1]
-    inner[obs > 0] = obs[obs > 0]
-    edge = wall_edge_labels(obs)
-    wall = edge > 0
-    inner[wall] = edge[wall] + n_o  # edge k (1 south .. 4 west) is site N_O + k
+    # obstacle labels, and wall_edge_labels' edge k (1 south .. 4 west) as site N_O + k, in one pass
+    _sk.fill_sites(np.ascontiguousarray(obs, dtype=np.int32), int(n_o), site)
     return site
 
 

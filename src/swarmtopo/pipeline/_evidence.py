@@ -11,7 +11,8 @@ Each phase is a plain function of explicit data, so that each can be tested alon
 3. :func:`evidence_bootstrap`: the bootstrap over robot groups (``sigma_p``, each feature's
    ``q``) and the significant features;
 4. :func:`evidence_segmentation`: the explored significant features grown to their edges, the
-   walls, and the unknown cells (three-state map);
+   walls, and the unknown cells (three-state map), among them the candidate holes that were not
+   counted (:func:`candidate_holes`), so that the roadmap keeps out of them;
 5. :func:`evidence_assessment`: the count's distribution and confidence, the verdict, and each
    obstacle's confidence;
 6. the AGVD with the unknown cells blocked (in :mod:`._build`).
@@ -29,7 +30,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from ..confidence import FWHM_PER_SIGMA, FeatureBootstrap, bootstrap_features, evidence_from_maps, verdict
+from ..confidence import FWHM_PER_SIGMA, FeatureBootstrap, bootstrap_features, evidence_from_segmentation, verdict
 from ..grid import Grid
 from ..logs import RobotLog
 from ..probability import (
@@ -42,11 +43,11 @@ from ..probability import (
     robot_score_tiles,
 )
 from ..segmentation import Segmentation, segment_features
-from ..topology import Barcode, Feature, persistent_homology
+from ..topology import Barcode, persistent_homology
 from ._params import BuildParams
 from ._result import Assessment, ObstacleReport, obstacle_reports
 
-__all__ = ["NOT_ASSESSED", "evidence_assessment", "evidence_bootstrap", "evidence_probability", "evidence_segmentation",
+__all__ = ["NOT_ASSESSED", "candidate_holes", "evidence_assessment", "evidence_bootstrap", "evidence_probability", "evidence_segmentation",
            "evidence_topology", "log_duration", "map_coverage", "not_assessed", "paper_probability", "tiles_probability"]
 
 #: The reason given by builds without a confidence model.
@@ -110,13 +111,27 @@ def evidence_bootstrap(tiles: ScoreTiles, pmap: ProbabilityMap, barcode: Barcode
                               n_threads=max(1, int(numba.get_num_threads())))
 
 
-def evidence_segmentation(pmap: ProbabilityMap, features: tuple[Feature, ...], coverage: Coverage,
+def candidate_holes(boot: FeatureBootstrap, delta_max: float) -> tuple[int, ...]:
+    """The features the roadmap must keep out of although they are not counted.
+
+    Every candidate (``q > Q_MIN``: it can change the count) that is neither significant nor a
+    non-significant arrow (those are unknown space already, see
+    :func:`~swarmtopo.segmentation.segment_features`).
+    """
+    feats = boot.features
+    return tuple(j for j in boot.candidates()
+                 if not feats[j].significant and float(feats[j].death_clipped) < delta_max)
+
+
+def evidence_segmentation(pmap: ProbabilityMap, boot: FeatureBootstrap, coverage: Coverage,
                           params: BuildParams) -> Segmentation:
-    """Phase 4: the three-state segmentation of the significant features (explored, grown)."""
+    """Phase 4: the three-state segmentation of the significant features (explored, grown), with
+    the :func:`candidate_holes` grown as obstacles are and made unknown."""
     topo = params.topology
-    return segment_features(pmap.p_free, features, score=pmap.score, coverage=coverage.coverage,
+    return segment_features(pmap.p_free, boot.features, score=pmap.score, coverage=coverage.coverage,
                             sigma_eff_m=coverage.sigma_eff_m, grid=pmap.grid, level=params.confidence.level,
-                            delta_min=topo.delta_min, delta_max=topo.delta_max)
+                            delta_min=topo.delta_min, delta_max=topo.delta_max,
+                            candidates=candidate_holes(boot, topo.delta_max))
 
 
 def log_duration(log: RobotLog) -> float | None:
@@ -138,7 +153,7 @@ def evidence_assessment(boot: FeatureBootstrap, seg: Segmentation, coverage: Cov
     the unknown regions are the segmentation's. The advice names the extra time each poorly
     covered region needs, from `duration_s` (:func:`log_duration`).
     """
-    evidence = evidence_from_maps(boot, seg.labels, seg.state, grid, feature_index=seg.feature_index)
+    evidence = evidence_from_segmentation(boot, seg, grid)
     blur = FWHM_PER_SIGMA * coverage.sigma_eff_m
     v = verdict(evidence, seg.unknown_regions, duration_s=duration_s, params=params.confidence, sigma_p=boot.sigma_p,
                 blur_fwhm_m=blur)
@@ -153,6 +168,7 @@ def evidence_assessment(boot: FeatureBootstrap, seg: Segmentation, coverage: Cov
         "n_bootstrap": boot.n_bootstrap,
         "level": params.confidence.level,
         "n_candidates": len(boot.candidates()),
+        "candidate_holes_m2": float(np.count_nonzero(seg.candidates)) * grid.resolution ** 2,
     }
     return Assessment(v.distribution, v.confidence, v.verdict, v.reason, v.advice, obstacles,
                       tuple(u.to_dict() for u in seg.unknown_regions), model)

@@ -30,7 +30,7 @@ from ._grow import grow_to_edge, ring_stats
 from ._model import OBSTACLE, UNKNOWN, WALL, Segmentation, UnknownRegion
 from ._threshold import obstacle_boundary
 
-__all__ = ["assemble", "explored", "segment_features", "smoothed_score", "uncertain_cells", "unknown_regions"]
+__all__ = ["assemble", "explored", "extra_cores", "segment_features", "smoothed_score", "uncertain_cells", "unknown_regions"]
 
 #: Ring width ``D = max(RING_CELLS h, RING_SIGMAS sigma_eff)`` of the explored test.
 RING_CELLS = 2.0
@@ -47,7 +47,7 @@ GROW_PASSES = 3
 def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, score: np.ndarray,
                      coverage: np.ndarray, sigma_eff_m: float, grid: Grid, level: float = 0.99,
                      delta_min: float = TopologyParams.delta_min, delta_max: float = TopologyParams.delta_max,
-                     uncertain: Sequence[int] | None = None) -> Segmentation:
+                     uncertain: Sequence[int] | None = None, candidates: Sequence[int] = ()) -> Segmentation:
     """Segment the obstacles of the significant H1 features, with walls and unknown space.
 
     Parameters
@@ -76,6 +76,15 @@ def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, sco
         roadmap keeps out of them. Default (None): the non-significant *arrows*, the pockets no
         record reached (they never enter the filtration) whose enclosing loop closes too late to
         count them; ``()`` for none.
+    candidates : sequence of int, keyword-only
+        Indices of explored candidate holes that are not significant (not counted) but may be
+        obstacles (for the evidence build, every feature with ``q > Q_MIN`` that is neither
+        significant nor a default `uncertain` arrow). Their regions are found and grown exactly
+        as an obstacle's, then become unknown (``state`` 2, ``labels`` 0) and ``candidates``:
+        the roadmap keeps out of every hole that has a chance of being an obstacle. Unlike the
+        unknown space they are explored (``explored_state`` gives them back as free) and are
+        left out of ``unknown_regions``: their doubt is in the count's distribution already.
+        Default ``()``.
 
     Returns
     -------
@@ -83,7 +92,7 @@ def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, sco
         ``labels`` ``1..N`` the grown obstacles of the explored significant features (numbered
         by lowest flat index, ``feature_index`` naming each one's feature), -1 the explored wall
         regions, ``state`` 0/1/2, ``unknown_regions``, ``core`` the obstacles before growth and
-        ``alpha = 1 - w``, the wall threshold.
+        ``alpha = 1 - w``, the wall threshold, and ``candidates`` the grown candidate holes.
 
     Raises
     ------
@@ -108,10 +117,13 @@ def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, sco
        ``lam_ring / 2`` connected to it, the half-maximum edge of a blurred step. The growth is
        repeated (at most 3 passes) with ``lam_ring`` read on the ring of the grown region.
     4. *State.* 1 on obstacles and walls, 2 on the other cells whose coverage is below `level`,
-       on unexplored regions and on the regions of `uncertain` features, 0 elsewhere. (On
+       on unexplored regions, on the regions of `uncertain` features and on the grown
+       `candidates`, 0 elsewhere. (On
        dev seeds 0-4 of the paper's experiment, 4 robots x 800 s, the regions of non-significant
        arrows are where 29-42 AGVD cells entered a true obstacle; blocked as unknown, none do;
-       on ``square-3`` with 50 robots x 160 s there are none.)
+       on ``square-3`` with 50 robots x 160 s there are none. On the regime experiment's dev
+       seeds 0-99, blocking the candidate holes as well cut the roadmap cells inside true
+       obstacles from MEASURE.)
 
     Examples
     --------
@@ -134,19 +146,26 @@ def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, sco
     if uncertain is None:
         uncertain = [j for j, f in enumerate(feats) if not f.significant and float(f.death_clipped) >= delta_max]
     doubt = uncertain_cells(values, feats, uncertain, cores)
-    walls = wall_cores(values, w, (cores.ids != 0) | doubt)
+    cands = extra_cores(values, feats, candidates, "candidates", (cores.ids != 0) | doubt)
+    walls = wall_cores(values, w, (cores.ids != 0) | doubt | (cands.ids != 0))
     ring = max(RING_CELLS, RING_SIGMAS * sigma / h)
     ok_f, lam_f = explored(cores, cov, smooth, ring, lv, interior=True)
     ok_w, lam_w = explored(walls, cov, smooth, ring, lv, interior=False)
-    n_f = int(ok_f.sum())
-    growing = _keep(cores.ids, ok_f) + _keep(walls.ids, ok_w, offset=n_f)
-    avoid = np.concatenate([[False], ~ok_f])[cores.ids] | np.concatenate([[False], ~ok_w])[walls.ids] | doubt
-    lam = np.concatenate([lam_f[ok_f], lam_w[ok_w]])
+    ok_c, lam_c = explored(cands, cov, smooth, ring, lv, interior=True)
+    n_f, n_w = int(ok_f.sum()), int(ok_w.sum())
+    growing = _keep(cores.ids, ok_f) + _keep(walls.ids, ok_w, offset=n_f) + _keep(cands.ids, ok_c, offset=n_f + n_w)
+    avoid = (np.concatenate([[False], ~ok_f])[cores.ids] | np.concatenate([[False], ~ok_w])[walls.ids]
+             | np.concatenate([[False], ~ok_c])[cands.ids] | doubt)
+    lam = np.concatenate([lam_f[ok_f], lam_w[ok_w], lam_c[ok_c]])
+    index = np.arange(lam.size)
     grown = grow_to_edge(growing.astype(np.int32), lam, cov, smooth, ring_cells=ring, quantile=RING_QUANTILE,
-                         reach_cells=REACH_SIGMAS * sigma / h, avoid=avoid, interior=np.arange(lam.size) < n_f,
+                         reach_cells=REACH_SIGMAS * sigma / h, avoid=avoid, interior=(index < n_f) | (index >= n_f + n_w),
                          iterations=GROW_PASSES)
     owners = np.asarray(cores.owner, dtype=np.int64)[ok_f]
-    return assemble(grown, growing, owners, avoid, cov, lv, grid, alpha=1.0 - w)
+    held = grown > n_f + n_w
+    grown = np.where(held, 0, grown)
+    return assemble(grown, np.where(growing > n_f + n_w, 0, growing), owners, avoid, cov, lv, grid, alpha=1.0 - w,
+                    candidates=held)
 
 
 @dataclass(frozen=True)
@@ -157,22 +176,43 @@ class _Marked:
     significant: bool
 
 
+def extra_cores(values: np.ndarray, features: Sequence[FeatureLike], chosen: Sequence[int], name: str,
+                taken: np.ndarray) -> Cores:
+    """The cores, found as for significant features, of the `chosen` non-significant features
+    that neither meet nor 4-touch the `taken` cells (the significant features' cores).
+
+    Parameters
+    ----------
+    values : (ny, nx) ndarray of float64
+        Filtration values.
+    features : sequence of FeatureLike
+    chosen : sequence of int
+        Feature indices (checked, named `name` in errors); significant ones get no extra core.
+    name : str
+    taken : (ny, nx) ndarray of bool
+
+    Returns
+    -------
+    Cores
+        Numbered in the order of the features; ``owner`` the feature of each.
+    """
+    n = len(features)
+    picked = {check_int(j, name, low=0, high=n - 1) for j in chosen} if n else set()
+    if not picked:
+        return Cores(np.zeros(values.shape, dtype=np.int32), (), ())
+    marked = [_Marked(float(f.birth), float(f.death_clipped), (int(f.death_cell[0]), int(f.death_cell[1])),
+                      j in picked and not bool(f.significant)) for j, f in enumerate(features)]
+    extra = feature_cores(values, marked)
+    near = ndimage.binary_dilation(taken, structure=CROSS)
+    keep = np.bincount(extra.ids[near], minlength=extra.n + 1)[1:] == 0
+    return Cores(_keep(extra.ids, keep), tuple(o for o, k in zip(extra.owner, keep) if k),
+                 tuple(v for v, k in zip(extra.levels, keep) if k))
+
+
 def uncertain_cells(values: np.ndarray, features: Sequence[FeatureLike], uncertain: Sequence[int], cores: Cores
                     ) -> np.ndarray:
     """(ny, nx) bool: the regions of the `uncertain` features that neither meet nor 4-touch a core."""
-    n = len(features)
-    chosen = {check_int(j, "uncertain", low=0, high=n - 1) for j in uncertain} if n else set()
-    out = np.zeros(values.shape, dtype=bool)
-    if not chosen:
-        return out
-    marked = [_Marked(float(f.birth), float(f.death_clipped), (int(f.death_cell[0]), int(f.death_cell[1])),
-                      j in chosen and not bool(f.significant)) for j, f in enumerate(features)]
-    extra = feature_cores(values, marked)
-    near = ndimage.binary_dilation(cores.ids != 0, structure=CROSS)
-    for k in range(1, extra.n + 1):
-        region = extra.ids == k
-        if not (region & near).any():
-            out |= region
+    out: np.ndarray = extra_cores(values, features, uncertain, "uncertain", cores.ids != 0).ids != 0
     return out
 
 
@@ -219,7 +259,7 @@ def explored(cores: Cores, coverage: np.ndarray, smooth: np.ndarray, ring_cells:
 
 
 def assemble(grown: np.ndarray, core: np.ndarray, owners: np.ndarray, unexplored: np.ndarray, coverage: np.ndarray,
-             level: float, grid: Grid, *, alpha: float) -> Segmentation:
+             level: float, grid: Grid, *, alpha: float, candidates: np.ndarray | None = None) -> Segmentation:
     """Phase 5: the :class:`Segmentation` of the grown regions.
 
     Parameters
@@ -234,8 +274,12 @@ def assemble(grown: np.ndarray, core: np.ndarray, owners: np.ndarray, unexplored
     level : float
     grid : Grid
     alpha : float
+    candidates : (ny, nx) ndarray of bool, optional
+        The grown candidate holes (not in `grown`): unknown in ``state``, left out of the unknown
+        regions.
     """
     n_f = int(owners.size)
+    held = np.zeros(grown.shape, dtype=bool) if candidates is None else np.asarray(candidates, dtype=bool)
     firsts = np.full(n_f, np.iinfo(np.int64).max, dtype=np.int64)
     flat = np.flatnonzero((grown > 0) & (grown <= n_f))
     np.minimum.at(firsts, grown.ravel()[flat] - 1, flat)
@@ -246,14 +290,17 @@ def assemble(grown: np.ndarray, core: np.ndarray, owners: np.ndarray, unexplored
     labels = lut[grown]
     core_labels = lut[np.asarray(core)]
     core_labels[core_labels == WALL] = 0
-    state = np.where(labels != 0, OBSTACLE, np.where(unexplored | (coverage < level), UNKNOWN, 0)).astype(np.int8)
+    held = held & (labels == 0)
+    unknown = (labels == 0) & (unexplored | (coverage < level))
+    state = np.where(labels != 0, OBSTACLE, np.where(unknown | held, UNKNOWN, 0)).astype(np.int8)
     boundary = np.where(obstacle_boundary(labels != 0), labels, 0).astype(np.int32)
-    regions, region_labels = unknown_regions(state == UNKNOWN, coverage, grid)
-    for a in (labels, boundary, state, region_labels, core_labels):
+    regions, region_labels = unknown_regions(unknown, coverage, grid)
+    held = held & ~unknown
+    for a in (labels, boundary, state, region_labels, core_labels, held):
         a.setflags(write=False)
     return Segmentation(labels=labels, boundary=boundary, n_obstacles=n_f, alpha=float(alpha), state=state,
                         feature_index=tuple(int(owners[i]) for i in order), unknown_regions=regions,
-                        unknown_labels=region_labels, core=core_labels)
+                        unknown_labels=region_labels, core=core_labels, candidates=held)
 
 
 def unknown_regions(unknown: np.ndarray, coverage: np.ndarray, grid: Grid

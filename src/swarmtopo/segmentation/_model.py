@@ -86,6 +86,11 @@ class Segmentation:
     core : ndarray, shape (ny, nx), int32, or None
         The obstacles before growth (same labels, a subset of their cells); None for threshold
         segmentations. Read-only.
+    candidates : ndarray, shape (ny, nx), bool
+        The explored candidate holes that were not counted but may be obstacles
+        (``segment_features(..., candidates=...)``): unknown in ``state``, so that the roadmap
+        keeps out of them, but not in ``unknown_regions`` or ``unknown_labels`` (the count's
+        distribution carries their doubt). Default all False. Read-only.
     """
 
     labels: np.ndarray
@@ -97,12 +102,15 @@ class Segmentation:
     unknown_regions: tuple[UnknownRegion, ...] = ()
     unknown_labels: np.ndarray = field(default=None)  # type: ignore[arg-type]  # filled in __post_init__
     core: np.ndarray | None = None
+    candidates: np.ndarray = field(default=None)  # type: ignore[arg-type]  # filled in __post_init__
 
     def __post_init__(self) -> None:
         if self.state is None:
             object.__setattr__(self, "state", _read_only((np.asarray(self.labels) != 0).astype(np.int8)))
         if self.unknown_labels is None:
             object.__setattr__(self, "unknown_labels", _read_only(np.zeros(np.shape(self.labels), dtype=np.int32)))
+        if self.candidates is None:
+            object.__setattr__(self, "candidates", _read_only(np.zeros(np.shape(self.labels), dtype=bool)))
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -120,6 +128,16 @@ class Segmentation:
         """(ny, nx) bool: the unknown cells (``state == 2``)."""
         cells: np.ndarray = self.state == UNKNOWN
         return cells
+
+    @property
+    def explored_state(self) -> np.ndarray:
+        """(ny, nx) int8: ``state`` with the candidate holes given back as free (0).
+
+        What the count's evidence reads: a candidate hole is explored space whose doubt is
+        priced in the count's distribution, not unexplored space.
+        """
+        out: np.ndarray = np.where(self.candidates, np.int8(FREE), self.state).astype(np.int8)
+        return out
 
     def obstacle(self, i: int) -> np.ndarray:
         """(ny, nx) bool mask of obstacle `i` (``1..n_obstacles``; ``-1`` for the walls)."""

@@ -154,9 +154,17 @@ def cell_graph(keep: np.ndarray) -> CellGraph:
     idx = np.full(keep.shape, -1, dtype=np.int64)
     idx[cells[:, 0], cells[:, 1]] = np.arange(n)
     nbrs: list[list[int]] = [[] for _ in range(n)]
-    for adj, (dy, dx) in reduced_adjacency(keep):
-        ys, xs = np.nonzero(adj)
-        for a, b in zip(idx[ys, xs].tolist(), idx[ys + dy, xs + dx].tolist()):
+    # reduced_adjacency's rule on the cells' own neighbourhoods (the same lists in the same order:
+    # direction by direction, cells in row-major order), without a pass over the whole grid
+    pad = np.pad(idx, 1, constant_values=-1)
+    ys, xs = cells[:, 0] + 1, cells[:, 1] + 1
+    near = {d: pad[ys + d[0], xs + d[1]] for d in RING}
+    for dy, dx in RING:
+        j = near[(dy, dx)]
+        ok = j >= 0
+        if dy and dx:
+            ok &= (near[(dy, 0)] < 0) & (near[(0, dx)] < 0)
+        for a, b in zip(np.flatnonzero(ok).tolist(), j[ok].tolist()):
             nbrs[a].append(b)
     deg = np.array([len(x) for x in nbrs], dtype=np.int64)
     in_block = block_cells(keep)[cells[:, 0], cells[:, 1]] if n else np.zeros(0, bool)
@@ -274,7 +282,7 @@ def trace_chains(cg: CellGraph, node_of: np.ndarray, node_cells: list[list[int]]
     degree-2 cells only (a pure cycle) gets a node at its lowest-index cell and one self-loop.
     The inputs are not modified.
     """
-    node_of = node_of.copy()
+    nodes = node_of.tolist()  # a list: the walks read it cell by cell
     node_cells = [list(m) for m in node_cells]
     edge_of = np.full(cg.n, -1, dtype=np.int64)
     chains: list[Chain] = []
@@ -283,24 +291,24 @@ def trace_chains(cg: CellGraph, node_of: np.ndarray, node_cells: list[list[int]]
     def trace_from(node: int) -> None:
         for c in node_cells[node]:
             for d in cg.nbrs[c]:
-                if node_of[d] != node and (c, d) not in seen:
-                    chain, prev, cur = _walk(cg.nbrs, node_of, c, d)
+                if nodes[d] != node and (c, d) not in seen:
+                    chain, prev, cur = _walk(cg.nbrs, nodes, c, d)
                     seen.add((c, d))
                     seen.add((cur, prev))
                     edge_of[chain] = len(chains)
-                    chains.append(Chain(int(node_of[c]), c, int(node_of[cur]), chain, cur))
+                    chains.append(Chain(nodes[c], c, nodes[cur], chain, cur))
 
     for node in range(len(node_cells)):
         trace_from(node)
-    for c in range(cg.n):  # pure cycles: only degree-2 cells left
-        if node_of[c] < 0 and edge_of[c] < 0:
-            node_of[c] = len(node_cells)
+    for c in np.flatnonzero((node_of < 0) & (edge_of < 0)).tolist():  # pure cycles: only degree-2 cells left
+        if nodes[c] < 0 and edge_of[c] < 0:
+            nodes[c] = len(node_cells)
             node_cells.append([c])
             trace_from(len(node_cells) - 1)
-    return Skeleton(node_of, node_cells, edge_of, chains)
+    return Skeleton(np.asarray(nodes, dtype=np.int64), node_cells, edge_of, chains)
 
 
-def _walk(nbrs: list[list[int]], node_of: np.ndarray, c: int, d: int) -> tuple[list[int], int, int]:
+def _walk(nbrs: list[list[int]], node_of: list[int], c: int, d: int) -> tuple[list[int], int, int]:
     """Chain cells from node cell `c` through `d` up to a node cell; returns (chain, prev, end)."""
     chain: list[int] = []
     prev, cur = c, d

@@ -191,7 +191,8 @@ class ClearanceField:
             if pts.shape[0] == 1:
                 segs.append(np.stack([pts[0], pts[0]])[None])
             else:
-                segs.append(np.stack([pts[:-1], pts[1:]], axis=1))
+                run = _straight_runs(pts, self.grid.resolution)
+                segs.append(np.stack([run[:-1], run[1:]], axis=1))
             owner.append(np.full(segs[-1].shape[0], i))
         seg = np.concatenate(segs)
         own = np.concatenate(owner)
@@ -255,13 +256,28 @@ class ClearanceField:
         tuple of float
             ``∫ c ds`` in m², and ``∫ ds / c`` (dimensionless).
         """
+        return self.integrals_many([polyline], step=step, floor=floor)[0]
+
+    def integrals_many(self, polylines: Sequence[npt.ArrayLike], *, step: float | None = None,
+                       floor: float | None = None) -> list[tuple[float, float]]:
+        """:meth:`integrals` of each of several polylines, with one clearance query for all samples."""
         floor = self.grid.resolution * 1e-3 if floor is None else float(floor)
-        s, c = self.samples(polyline, step=step)
-        if s.size < 2:
-            return 0.0, 0.0
-        ds = np.diff(s)
-        inv = 1.0 / np.maximum(c, floor)
-        return (float(np.sum(ds * 0.5 * (c[1:] + c[:-1]))), float(np.sum(ds * 0.5 * (inv[1:] + inv[:-1]))))
+        step = self.grid.resolution / 4.0 if step is None else float(step)
+        parts = [_subdivide(np.asarray(p, dtype=np.float64).reshape(-1, 2), step) for p in polylines]
+        if not parts:
+            return []
+        xy = np.concatenate([p[0] for p in parts])
+        c_all = self.at(xy[:, 0], xy[:, 1])
+        ends = np.cumsum([p[1].size for p in parts])
+        out = []
+        for (_, s), c in zip(parts, np.split(c_all, ends[:-1])):
+            if s.size < 2:
+                out.append((0.0, 0.0))
+                continue
+            ds = np.diff(s)
+            inv = 1.0 / np.maximum(c, floor)
+            out.append((float(np.sum(ds * 0.5 * (c[1:] + c[:-1]))), float(np.sum(ds * 0.5 * (inv[1:] + inv[:-1])))))
+        return out
 
     # ------------------------------------------------------------------ internals
 
@@ -287,7 +303,7 @@ class ClearanceField:
             step = max(1, _QUERY_CELLS // k)  # bounded memory: at most _QUERY_CELLS candidates at once
             for a in range(0, todo.size, step):
                 sub = todo[a:a + step]
-                dc, ic = self._kd.query(pts[sub], k=k)
+                dc, ic = self._kd.query(pts[sub], k=k, workers=-1)  # parallel: the same answer
                 if k == 1:
                     dc, ic = dc[:, None], ic[:, None]
                 c = self._sq_centres[ic]
@@ -311,6 +327,25 @@ class ClearanceField:
         """Distances below ``1e-9 h`` are rounding noise of a touch (a segment through a square's
         corner evaluates to about 1e-18 m, not 0): they are 0, so a touch is never collision-free."""
         return np.where(d < 1e-9 * self.grid.resolution, 0.0, d)
+
+
+def _straight_runs(pts: np.ndarray, h: float) -> np.ndarray:
+    """The vertices of `pts` ((n, 2), n >= 2) without those inside a straight run.
+
+    A vertex is dropped when the segments before and after it have the same direction (cross
+    product within ``1e-12 h^2`` of 0 and a positive dot product): the two segments are then one
+    segment, the same point set, so the distance to it is unchanged. Non-finite vertices are kept.
+    """
+    if pts.shape[0] < 3 or not np.isfinite(pts).all():
+        return pts
+    d = np.diff(pts, axis=0)
+    a, b = d[:-1], d[1:]
+    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    dot = a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]
+    keep = np.ones(pts.shape[0], dtype=bool)
+    keep[1:-1] = ~((np.abs(cross) <= 1e-12 * h * h) & (dot > 0))
+    out: np.ndarray = pts[keep]
+    return out
 
 
 def _subdivide(pts: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:

@@ -91,7 +91,7 @@ def check_state(state: object, shape: tuple[int, ...]) -> np.ndarray | None:
     if st.shape != tuple(shape) or not np.issubdtype(st.dtype, np.integer):
         raise ParameterError(f"state: expected a (ny, nx) = {tuple(shape)} integer array, got shape {st.shape}, "
                              f"dtype {st.dtype}")
-    if st.size and not np.isin(st, (0, 1, 2)).all():
+    if st.size and (st.min() < 0 or st.max() > 2):
         raise ParameterError(f"state: expected values 0 (free), 1 (obstacle) and 2 (unknown), got "
                              f"{sorted(set(np.unique(st).tolist()) - {0, 1, 2})[:5]}")
     return st.astype(np.int8)
@@ -245,9 +245,8 @@ def attach_clearance(g: nx.MultiGraph, field: ClearanceField, *, margin: float =
         return
     polys = [np.asarray(g.edges[e]["polyline"], dtype=np.float64) for e in keys]
     mins = field.polylines_min(polys)
-    for e, poly, mn in zip(keys, polys, mins):
+    for e, poly, mn, (area, inv) in zip(keys, polys, mins, field.integrals_many(polys)):
         length = polyline_length(poly)
-        area, inv = field.integrals(poly)
         d = g.edges[e]
         d["length"] = length
         d["min_clearance"] = float(mn)
