@@ -195,3 +195,24 @@ def test_the_stage_own_topology_check_passes(name):
     n_o = int(obs.max(initial=0))
     mask, _, _ = corridor_roadmap(node_kinds(obs, bnd), site_labels(obs, n_o), n_o, check=True)
     assert np.array_equal(mask[1:-1, 1:-1], _corridors(MAPS[name])[1].mask)
+
+
+def test_distance_order_is_the_stable_sort_on_any_thread_count():
+    import numba
+
+    from swarmtopo.gvd._corridor_kernels import distance_order
+
+    rng = np.random.default_rng(4)
+    nt = numba.get_num_threads()
+    for m, top in ((1, 0), (7, 3), (10_001, 50), (40_000, 2)):  # sizes not divisible by the chunks
+        free = (rng.random(m) < 0.7).astype(np.uint8)
+        dist2 = np.where(free != 0, rng.integers(0, top + 1, m), 0).astype(np.int64)
+        keep = np.flatnonzero(free)
+        want = keep[np.lexsort((keep, dist2[keep]))]  # by clearance, then by flat index
+        try:
+            for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS), nt}):  # type: ignore[attr-defined]
+                numba.set_num_threads(threads)
+                for chunks in (threads, 3, 9):  # 9 is clipped to 8
+                    np.testing.assert_array_equal(distance_order(free, dist2, int(dist2.max(initial=0)), chunks), want)
+        finally:
+            numba.set_num_threads(nt)

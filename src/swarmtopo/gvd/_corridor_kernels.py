@@ -48,23 +48,35 @@ def feature_dist2(free: np.ndarray, fy: np.ndarray, fx: np.ndarray, site: np.nda
     return int(row_top.max()) if py > 0 else 0
 
 
-@njit(cache=True)
-def distance_order(free: np.ndarray, dist2: np.ndarray, top: int) -> np.ndarray:
-    """The free cells sorted by (squared clearance, flat index): a counting sort, O(M + top)."""
-    counts = np.zeros(top + 2, dtype=np.int64)
-    n = 0
-    for p in range(free.size):
-        if free[p] != 0:
-            counts[dist2[p] + 1] += 1
-            n += 1
-    for k in range(1, top + 2):
-        counts[k] += counts[k - 1]
-    order = np.empty(n, dtype=np.int64)
-    for p in range(free.size):
-        if free[p] != 0:
-            d = dist2[p]
-            order[counts[d]] = p
-            counts[d] += 1
+@njit(cache=True, parallel=True)
+def distance_order(free: np.ndarray, dist2: np.ndarray, top: int, chunks: int = 1) -> np.ndarray:
+    """The free cells sorted by (squared clearance, flat index): a counting sort, O(M + top).
+
+    The cells are cut into `chunks` equal chunks (clipped to 1-8; one per thread) that count and
+    then place their cells in parallel: each chunk's cells of clearance ``d`` go after those of
+    the earlier chunks, so the order is the serial sort's whatever the number of chunks.
+    """
+    m = free.size
+    nch = max(1, min(chunks, 8))
+    size = (m + nch - 1) // nch
+    counts = np.zeros((nch, top + 1), dtype=np.int64)
+    for c in prange(nch):
+        for p in range(c * size, min(m, (c + 1) * size)):
+            if free[p] != 0:
+                counts[c, dist2[p]] += 1
+    total = 0
+    for d in range(top + 1):
+        for c in range(nch):
+            k = counts[c, d]
+            counts[c, d] = total
+            total += k
+    order = np.empty(total, dtype=np.int64)
+    for c in prange(nch):
+        for p in range(c * size, min(m, (c + 1) * size)):
+            if free[p] != 0:
+                d = dist2[p]
+                order[counts[c, d]] = p
+                counts[c, d] += 1
     return order
 
 

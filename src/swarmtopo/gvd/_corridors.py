@@ -47,6 +47,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+import numba
 import numpy as np
 
 from .._digital import RING, simple_point_lut
@@ -136,7 +137,7 @@ def corridor_roadmap(kind: np.ndarray, site: np.ndarray, n_interior: int, *, h: 
                    anchor)
     off8 = np.array([dy * px + dx for dy, dx in RING], dtype=np.int64)
     _ck.place_marks(f8, dist2, off8, MIN_PLACE_D2, anchor)
-    order = _ck.distance_order(f8, dist2, top)
+    order = _ck.distance_order(f8, dist2, top, numba.get_num_threads())
     if progress is not None:
         progress(0.6)
     mask = free.copy()

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["boundary_scan", "fill_sites", "obstacle_scan"]
+__all__ = ["boundary_scan", "fill_sites", "first_unreached_wall", "obstacle_scan"]
 
 
 @njit(cache=True)
@@ -75,24 +75,11 @@ def boundary_scan(bnd: np.ndarray, obs: np.ndarray) -> tuple[bool, bool, bool, i
 
 
 @njit(cache=True)
-def fill_sites(obs: np.ndarray, n_o: int, site: np.ndarray) -> None:
-    """The inner cells of the padded site array: ``site[1 + y, 1 + x]`` from ``obs[y, x]``.
-
-    `obs` is a C-contiguous (ny, nx) int32 label array (0 free, ``1..n_o``, -1 wall cells);
-    `site` the (ny + 2, nx + 2) int32 array whose frame is already set. A free cell gets 0, an
-    obstacle cell its label, and a wall cell ``n_o + k`` with ``k`` the grid edge of
-    :func:`~swarmtopo.gvd._sites.wall_edge_labels` (1 south, 2 east, 3 north, 4 west: the
-    nearest of the edges its 4-connected component of -1 cells touches, ties in that order; 1
-    for a component touching none). The components are found by a flood fill from the wall
-    cells on the grid's border, so only wall cells are visited twice.
-    """
+def _flood_walls(obs: np.ndarray, comp: np.ndarray, touch: np.ndarray) -> int:
+    """Number the 4-connected components of -1 cells that hold a border cell, by a flood fill
+    from the border cells in row-major order: ``comp`` (0 elsewhere) and ``touch[k, e]``, whether
+    component ``k`` touches edge ``e`` (0 south, 1 east, 2 north, 3 west). Returns their number."""
     ny, nx = obs.shape
-    comp = np.zeros((ny, nx), dtype=np.int32)
-    touch = np.zeros((2 * (ny + nx) + 1, 4), dtype=np.bool_)  # each component holds a border cell
-    for y in range(ny):
-        for x in range(nx):
-            v = obs[y, x]
-            site[1 + y, 1 + x] = v if v > 0 else 0
     stack = np.empty(max(ny * nx, 1), dtype=np.int64)
     n = 0
     for y in range(ny):
@@ -121,6 +108,44 @@ def fill_sites(obs: np.ndarray, n_o: int, site: np.ndarray) -> None:
                         comp[yy, xx] = n
                         stack[top] = yy * nx + xx
                         top += 1
+    return n
+
+
+@njit(cache=True)
+def first_unreached_wall(obs: np.ndarray) -> tuple[int, int]:
+    """The first -1 cell (row-major) whose 4-connected component of -1 cells does not touch the
+    grid border, as ``(iy, ix)``; ``(-1, -1)`` when every one does. (It is the first cell of the
+    first such component in ``ndimage.label``'s numbering.)"""
+    ny, nx = obs.shape
+    comp = np.zeros((ny, nx), dtype=np.int32)
+    _flood_walls(obs, comp, np.zeros((2 * (ny + nx) + 1, 4), dtype=np.bool_))
+    for y in range(ny):
+        for x in range(nx):
+            if obs[y, x] == -1 and comp[y, x] == 0:
+                return y, x
+    return -1, -1
+
+
+@njit(cache=True)
+def fill_sites(obs: np.ndarray, n_o: int, site: np.ndarray) -> None:
+    """The inner cells of the padded site array: ``site[1 + y, 1 + x]`` from ``obs[y, x]``.
+
+    `obs` is a C-contiguous (ny, nx) int32 label array (0 free, ``1..n_o``, -1 wall cells);
+    `site` the (ny + 2, nx + 2) int32 array whose frame is already set. A free cell gets 0, an
+    obstacle cell its label, and a wall cell ``n_o + k`` with ``k`` the grid edge of
+    :func:`~swarmtopo.gvd._sites.wall_edge_labels` (1 south, 2 east, 3 north, 4 west: the
+    nearest of the edges its 4-connected component of -1 cells touches, ties in that order; 1
+    for a component touching none). The components are found by a flood fill from the wall
+    cells on the grid's border, so only wall cells are visited twice.
+    """
+    ny, nx = obs.shape
+    comp = np.zeros((ny, nx), dtype=np.int32)
+    touch = np.zeros((2 * (ny + nx) + 1, 4), dtype=np.bool_)  # each component holds a border cell
+    for y in range(ny):
+        for x in range(nx):
+            v = obs[y, x]
+            site[1 + y, 1 + x] = v if v > 0 else 0
+    _flood_walls(obs, comp, touch)
     for y in range(ny):
         for x in range(nx):
             if obs[y, x] != -1:

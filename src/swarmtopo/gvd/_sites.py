@@ -67,15 +67,10 @@ def validate_obstacles(obstacles: object, grid: Grid) -> tuple[np.ndarray, int]:
         if iy >= 0:
             raise ParameterError(f"obstacles: differently labelled occupied cells are 4-adjacent along {axis} "
                                  f"at (iy, ix) = ({iy}, {ix}); components must be 4-connected components")
-    if (obs == -1).any():
-        comp, n = ndimage.label(obs == -1, structure=CROSS)
-        touching = np.zeros(n + 1, dtype=bool)
-        touching[np.concatenate([comp[0], comp[-1], comp[:, 0], comp[:, -1]])] = True
-        if not touching[1:].all():
-            k = int(np.flatnonzero(~touching[1:])[0]) + 1
-            iy, ix = np.argwhere(comp == k)[0]
-            raise ParameterError(f"obstacles: a component labelled -1 at (iy, ix) = ({iy}, {ix}) does not touch "
-                                 "the grid boundary; interior obstacles need labels 1..N_O")
+    iy, ix = _sk.first_unreached_wall(obs)  # the first cell of the first -1 component off the border
+    if iy >= 0:
+        raise ParameterError(f"obstacles: a component labelled -1 at (iy, ix) = ({iy}, {ix}) does not touch "
+                             "the grid boundary; interior obstacles need labels 1..N_O")
     return obs, n_o
 
 
