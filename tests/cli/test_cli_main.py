@@ -71,7 +71,7 @@ def test_build_flags_reach_the_summary(tmp_path):
     assert list(params) == ["resolution", "rescale", "quantile", "C", "support_sigmas", "truncate",
                             "delta_min", "delta_max", "gvd_method", "roadmap", "robot_radius", "min_obstacle_area",
                             "ph_backend", "score", "n_bootstrap", "confidence", "confidence_level", "bootstrap_seed",
-                            "smallest_obstacle"]
+                            "smallest_obstacle", "roadmap_risk"]
 
 
 def test_an_invalid_quantile_is_one_line_and_status_2(tmp_path, capsys):
@@ -89,7 +89,7 @@ def test_flat_parameters_round_trip():
             "delta_min": 0.2, "delta_max": 0.8, "gvd_method": "literal", "roadmap": "gvd", "robot_radius": 0.15,
             "min_obstacle_area": 0.01, "ph_backend": "gudhi", "score": "paper",
             "n_bootstrap": 9, "confidence": 0.95, "confidence_level": 0.9, "bootstrap_seed": 2,
-            "smallest_obstacle": 0.2}
+            "smallest_obstacle": 0.2, "roadmap_risk": 0.05}
     p = BuildParams.from_flat(flat)
     assert p.flat() == flat
     assert (p.probability.C, p.topology.delta_min, p.topology.backend, p.gvd.method) == (2.0, 0.2, "gudhi", "literal")

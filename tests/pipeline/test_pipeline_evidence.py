@@ -174,8 +174,8 @@ def test_flat_parameters_round_trip_and_name_the_flat_key():
     assert (p.score, p.confidence.n_bootstrap, p.confidence.confidence, p.confidence.level, p.confidence.seed) == (
         "paper", 7, 0.8, 0.95, 3)
     assert BuildParams.from_flat(p.flat()) == p
-    assert list(BuildParams().flat())[-6:] == ["score", "n_bootstrap", "confidence", "confidence_level",
-                                               "bootstrap_seed", "smallest_obstacle"]
+    assert list(BuildParams().flat())[-7:] == ["score", "n_bootstrap", "confidence", "confidence_level",
+                                               "bootstrap_seed", "smallest_obstacle", "roadmap_risk"]
     with pytest.raises(ParameterError, match=r"^score: expected one of 'evidence', 'paper'"):
         BuildParams.from_flat({"score": "bayes"})
     with pytest.raises(ParameterError, match=r"^confidence_level: expected a number in \(0, 1\)"):
@@ -209,3 +209,21 @@ def test_a_blurred_log_is_uncertain_and_names_the_blur():
     assert blurred["confidence_model"]["blur_fwhm_m"] == pytest.approx(4 * expected, rel=1e-9) and 4 * expected > 0.3
     assert blurred["verdict"] == "uncertain" and "positional blur" in blurred["reason"]
     assert "less position uncertainty" in blurred["advice"]
+
+
+def test_candidate_holes_are_the_uncounted_finite_holes_at_or_above_the_risk():
+    from types import SimpleNamespace
+
+    from swarmtopo.confidence import Q_MIN
+    from swarmtopo.pipeline._evidence import candidate_holes
+
+    def feat(significant, death):
+        return SimpleNamespace(significant=significant, death_clipped=death)
+
+    features = (feat(True, 0.9), feat(False, 0.5), feat(False, 0.5), feat(False, 0.9), feat(False, 0.6))
+    q = np.array([0.99, 0.02, 0.005, 0.5, 0.01])
+    boot = SimpleNamespace(features=features, q=q, candidates=lambda: tuple(np.flatnonzero(q > Q_MIN).tolist()))
+    # not the counted hole (0), not the arrow (3, unknown space already), not q below the risk (2)
+    assert candidate_holes(boot, 0.9, 0.01) == (1, 4)
+    assert candidate_holes(boot, 0.9, 0.001) == (1, 2, 4)
+    assert candidate_holes(boot, 0.9, 1.0) == ()

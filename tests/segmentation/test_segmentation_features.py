@@ -54,7 +54,9 @@ def check_consistent(seg):
     assert seg.state.dtype == np.int8
     assert set(np.unique(seg.state).tolist()) <= {FREE, OBSTACLE, UNKNOWN}
     np.testing.assert_array_equal(seg.state == OBSTACLE, seg.labels != 0)
-    np.testing.assert_array_equal(seg.state == UNKNOWN, seg.unknown_labels > 0)
+    np.testing.assert_array_equal(seg.state == UNKNOWN, (seg.unknown_labels > 0) | seg.candidates)
+    assert not (seg.candidates & (seg.unknown_labels > 0)).any()  # candidate holes are not unknown regions
+    np.testing.assert_array_equal(seg.explored_state, np.where(seg.candidates, FREE, seg.state))
     assert sorted(set(np.unique(seg.labels[seg.labels > 0]).tolist())) == list(range(1, seg.n_obstacles + 1))
     assert len(seg.feature_index) == seg.n_obstacles
     # different labels never 4-adjacent; interior obstacles never on the grid border
@@ -271,3 +273,20 @@ def test_uncertain_features_become_unknown_not_free():
     assert run(p, feats, uncertain=[0]).n_obstacles == 1  # a significant feature stays an obstacle
     with pytest.raises(ParameterError, match="uncertain"):
         run(p, feats, uncertain=[2])
+
+
+def test_candidate_holes_grow_as_obstacles_do_and_are_blocked_but_explored():
+    truths, p = two_disc_map()
+    (c0, _), (c1, _) = TWO_DISCS
+    feats = [hole(c0), hole(c1, death=0.85, significant=False)]
+    seg = run(p, feats, candidates=[1])
+    check_consistent(seg)
+    assert seg.n_obstacles == 1 and seg.feature_index == (0,)
+    np.testing.assert_array_equal(seg.labels, run(p, feats).labels)  # the counted obstacle is not affected
+    counted = run(p, [hole(c0), hole(c1, death=0.85)])  # the same hole, counted
+    np.testing.assert_array_equal(seg.candidates, counted.labels == counted.labels[c1])  # grown the same way
+    assert iou(seg.candidates, truths[1]) > 0.9  # to the true disc's edge
+    assert (seg.state[seg.candidates] == UNKNOWN).all() and seg.unknown_regions == ()
+    assert not run(p, feats).candidates.any()
+    with pytest.raises(ParameterError, match="candidates"):
+        run(p, feats, candidates=[5])

@@ -194,6 +194,9 @@ def _add_confidence_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--smallest-obstacle", type=float, default=conf.smallest_obstacle_m, metavar="M",
                    help="width of the smallest obstacle the verdict must see, metres; 'uncertain' when the "
                         f"positional blur is wider (default {conf.smallest_obstacle_m}, the paper's smallest)")
+    g.add_argument("--roadmap-risk", type=float, default=conf.roadmap_risk, metavar="Q",
+                   help="the roadmap keeps out of every uncounted hole that is an obstacle with probability Q or "
+                        f"more (default {conf.roadmap_risk}; 1 blocks none)")
 
 
 def build_params(args: argparse.Namespace) -> BuildParams:
@@ -212,7 +215,7 @@ def build_params(args: argparse.Namespace) -> BuildParams:
                       min_obstacle_area=args.min_obstacle_area),
         score=args.score,
         confidence=ConfidenceParams(n_bootstrap=args.bootstrap, confidence=args.confidence,
-                                    smallest_obstacle_m=args.smallest_obstacle),
+                                    smallest_obstacle_m=args.smallest_obstacle, roadmap_risk=args.roadmap_risk),
     )
 
 

@@ -111,16 +111,17 @@ def evidence_bootstrap(tiles: ScoreTiles, pmap: ProbabilityMap, barcode: Barcode
                               n_threads=max(1, int(numba.get_num_threads())))
 
 
-def candidate_holes(boot: FeatureBootstrap, delta_max: float) -> tuple[int, ...]:
+def candidate_holes(boot: FeatureBootstrap, delta_max: float, risk: float) -> tuple[int, ...]:
     """The features the roadmap must keep out of although they are not counted.
 
-    Every candidate (``q > Q_MIN``: it can change the count) that is neither significant nor a
-    non-significant arrow (those are unknown space already, see
+    Every candidate (``q > Q_MIN``: it can change the count) that is an obstacle with
+    probability ``q >= risk`` (``ConfidenceParams.roadmap_risk``) and is neither significant nor
+    a non-significant arrow (those are unknown space already, see
     :func:`~swarmtopo.segmentation.segment_features`).
     """
     feats = boot.features
     return tuple(j for j in boot.candidates()
-                 if not feats[j].significant and float(feats[j].death_clipped) < delta_max)
+                 if boot.q[j] >= risk and not feats[j].significant and float(feats[j].death_clipped) < delta_max)
 
 
 def evidence_segmentation(pmap: ProbabilityMap, boot: FeatureBootstrap, coverage: Coverage,
@@ -131,7 +132,7 @@ def evidence_segmentation(pmap: ProbabilityMap, boot: FeatureBootstrap, coverage
     return segment_features(pmap.p_free, boot.features, score=pmap.score, coverage=coverage.coverage,
                             sigma_eff_m=coverage.sigma_eff_m, grid=pmap.grid, level=params.confidence.level,
                             delta_min=topo.delta_min, delta_max=topo.delta_max,
-                            candidates=candidate_holes(boot, topo.delta_max))
+                            candidates=candidate_holes(boot, topo.delta_max, params.confidence.roadmap_risk))
 
 
 def log_duration(log: RobotLog) -> float | None:
@@ -168,6 +169,7 @@ def evidence_assessment(boot: FeatureBootstrap, seg: Segmentation, coverage: Cov
         "n_bootstrap": boot.n_bootstrap,
         "level": params.confidence.level,
         "n_candidates": len(boot.candidates()),
+        "roadmap_risk": params.confidence.roadmap_risk,
         "candidate_holes_m2": float(np.count_nonzero(seg.candidates)) * grid.resolution ** 2,
     }
     return Assessment(v.distribution, v.confidence, v.verdict, v.reason, v.advice, obstacles,

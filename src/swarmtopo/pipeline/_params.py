@@ -38,6 +38,7 @@ _FLAT: dict[str, tuple[str, str]] = {
     "confidence_level": ("confidence", "level"),
     "bootstrap_seed": ("confidence", "seed"),
     "smallest_obstacle": ("confidence", "smallest_obstacle_m"),
+    "roadmap_risk": ("confidence", "roadmap_risk"),
 }
 #: Flat names of :class:`BuildParams`' own fields (not of a stage).
 _TOP: tuple[str, ...] = ("resolution", "score")
