@@ -258,3 +258,24 @@ def test_bad_inputs():
         build_graph(m, obs.astype(float), grid)
     with pytest.raises(ParameterError, match="min_length"):
         prune(build_graph(m, obs, grid), min_length=-1.0)
+
+
+def test_straight_runs_keep_the_point_set_of_a_polyline():
+    from swarmtopo.topomap._clearance import _straight_runs
+
+    h = 0.05
+    p = np.array([[0.0, 0.0], [h, 0.0], [2 * h, 0.0], [3 * h, h], [4 * h, 2 * h], [4 * h, 3 * h], [3 * h, 3 * h],
+                  [4 * h, 3 * h], [5 * h, 3 * h]])
+    got = _straight_runs(p, h)
+    # the runs' inner vertices go; corners, the U-turn and its way back stay
+    np.testing.assert_array_equal(got, p[[0, 2, 4, 5, 6, 8]])
+    assert shapely.hausdorff_distance(shapely.linestrings(got), shapely.linestrings(p)) < 1e-12  # the same points
+    rng = np.random.default_rng(8)
+    for _ in range(50):
+        steps = rng.integers(-1, 2, size=(rng.integers(2, 30), 2)) * h
+        walk = np.concatenate([[[0.0, 0.0]], np.cumsum(steps, axis=0)]) + 0.4  # 8-connected steps, some zero
+        merged = _straight_runs(walk, h)
+        assert merged.shape[0] <= walk.shape[0]
+        target = shapely.box(0.31, 0.33, 0.37, 0.41)
+        assert shapely.distance(shapely.linestrings(merged), target) == pytest.approx(
+            shapely.distance(shapely.linestrings(walk), target), abs=1e-12)
