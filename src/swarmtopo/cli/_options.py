@@ -194,9 +194,9 @@ def _add_confidence_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--smallest-obstacle", type=float, default=conf.smallest_obstacle_m, metavar="M",
                    help="width of the smallest obstacle the verdict must see, metres; 'uncertain' when the "
                         f"positional blur is wider (default {conf.smallest_obstacle_m}, the paper's smallest)")
-    g.add_argument("--roadmap-risk", type=float, default=conf.roadmap_risk, metavar="Q",
+    g.add_argument("--roadmap-risk", type=float, default=None, metavar="Q",
                    help="the roadmap keeps out of every uncounted hole that is an obstacle with probability Q or "
-                        f"more (default {conf.roadmap_risk}; 1 blocks none)")
+                        "more (default 1 - the --confidence; 1 blocks none)")
 
 
 def build_params(args: argparse.Namespace) -> BuildParams:

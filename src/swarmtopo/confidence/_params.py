@@ -30,13 +30,12 @@ class ConfidenceParams:
         (default 0.3, the smallest obstacle of the paper's scenarios). The verdict is
         ``"uncertain"`` when the map's positional blur is wider (its FWHM, Rayleigh's resolution
         criterion): an obstacle that small may be blurred away without a trace in the barcode.
-    roadmap_risk : float
-        In ``(0, 1]`` (default 0.01): a hole that is not counted but is an obstacle with
-        probability ``q`` at least this (the candidates of the count's distribution) is marked
-        unknown, grown as an obstacle is, so that the roadmap and planned paths keep out of it.
-        It is the chance of meeting an obstacle that a route through such a hole may take: with
-        the default no route crosses a place that is an obstacle with 1 % probability or more;
-        1 blocks none.
+    roadmap_risk : float or None
+        In ``(0, 1]``: a hole that is not counted but is an obstacle with probability ``q`` at
+        least this (the candidates of the count's distribution) is marked unknown, grown as an
+        obstacle is, so that the roadmap and planned paths keep out of it. It is the chance of
+        meeting an obstacle that a route through such a hole may take. Default (None):
+        ``1 - confidence``, the doubt the verdict allows the count (0.1); 1 blocks none.
 
     Raises
     ------
@@ -58,7 +57,7 @@ class ConfidenceParams:
     level: float = 0.99
     seed: int = 0
     smallest_obstacle_m: float = 0.3
-    roadmap_risk: float = 0.01
+    roadmap_risk: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "n_bootstrap", check_int(self.n_bootstrap, "n_bootstrap", low=2))
@@ -69,5 +68,11 @@ class ConfidenceParams:
         object.__setattr__(self, "seed", check_int(self.seed, "seed", low=0))
         object.__setattr__(self, "smallest_obstacle_m", check_number(self.smallest_obstacle_m, "smallest_obstacle_m",
                                                                      low=0.0, low_open=True))
-        object.__setattr__(self, "roadmap_risk", check_number(self.roadmap_risk, "roadmap_risk", low=0.0, high=1.0,
-                                                              low_open=True))
+        if self.roadmap_risk is not None:
+            object.__setattr__(self, "roadmap_risk", check_number(self.roadmap_risk, "roadmap_risk", low=0.0,
+                                                                  high=1.0, low_open=True))
+
+    @property
+    def risk(self) -> float:
+        """The roadmap's risk in use: ``roadmap_risk``, or ``1 - confidence`` when it is None."""
+        return round(1.0 - self.confidence, 12) if self.roadmap_risk is None else float(self.roadmap_risk)

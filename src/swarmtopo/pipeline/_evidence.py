@@ -115,7 +115,7 @@ def candidate_holes(boot: FeatureBootstrap, delta_max: float, risk: float) -> tu
     """The features the roadmap must keep out of although they are not counted.
 
     Every candidate (``q > Q_MIN``: it can change the count) that is an obstacle with
-    probability ``q >= risk`` (``ConfidenceParams.roadmap_risk``) and is neither significant nor
+    probability ``q >= risk`` (``ConfidenceParams.risk``) and is neither significant nor
     a non-significant arrow (those are unknown space already, see
     :func:`~swarmtopo.segmentation.segment_features`).
     """
@@ -132,7 +132,7 @@ def evidence_segmentation(pmap: ProbabilityMap, boot: FeatureBootstrap, coverage
     return segment_features(pmap.p_free, boot.features, score=pmap.score, coverage=coverage.coverage,
                             sigma_eff_m=coverage.sigma_eff_m, grid=pmap.grid, level=params.confidence.level,
                             delta_min=topo.delta_min, delta_max=topo.delta_max,
-                            candidates=candidate_holes(boot, topo.delta_max, params.confidence.roadmap_risk))
+                            candidates=candidate_holes(boot, topo.delta_max, params.confidence.risk))
 
 
 def log_duration(log: RobotLog) -> float | None:
@@ -169,7 +169,7 @@ def evidence_assessment(boot: FeatureBootstrap, seg: Segmentation, coverage: Cov
         "n_bootstrap": boot.n_bootstrap,
         "level": params.confidence.level,
         "n_candidates": len(boot.candidates()),
-        "roadmap_risk": params.confidence.roadmap_risk,
+        "roadmap_risk": params.confidence.risk,
         "candidate_holes_m2": float(np.count_nonzero(seg.candidates)) * grid.resolution ** 2,
     }
     return Assessment(v.distribution, v.confidence, v.verdict, v.reason, v.advice, obstacles,
