@@ -210,3 +210,16 @@ def test_a_blur_wider_than_the_smallest_obstacle_is_never_confident():
 def test_smallest_obstacle_must_be_a_positive_width(bad):
     with pytest.raises(ParameterError, match="smallest_obstacle_m"):
         ConfidenceParams(smallest_obstacle_m=bad)
+
+
+def test_the_roadmap_risk_defaults_to_the_doubt_the_verdict_allows():
+    assert ConfidenceParams().risk == pytest.approx(0.1)
+    assert ConfidenceParams(confidence=0.8).risk == pytest.approx(0.2)
+    assert ConfidenceParams(confidence=0.8, roadmap_risk=0.01).risk == 0.01
+    assert ConfidenceParams(roadmap_risk=1.0).risk == 1.0  # blocks none
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.1, 1.5, float("nan"), "0.1"])
+def test_the_roadmap_risk_must_be_a_probability(bad):
+    with pytest.raises(ParameterError, match="roadmap_risk"):
+        ConfidenceParams(roadmap_risk=bad)

@@ -221,9 +221,10 @@ def test_candidate_holes_are_the_uncounted_finite_holes_at_or_above_the_risk():
         return SimpleNamespace(significant=significant, death_clipped=death)
 
     features = (feat(True, 0.9), feat(False, 0.5), feat(False, 0.5), feat(False, 0.9), feat(False, 0.6))
-    q = np.array([0.99, 0.02, 0.005, 0.5, 0.01])
+    q = np.array([0.99, 0.02, 0.005, 0.5, 1.0])
     boot = SimpleNamespace(features=features, q=q, candidates=lambda: tuple(np.flatnonzero(q > Q_MIN).tolist()))
     # not the counted hole (0), not the arrow (3, unknown space already), not q below the risk (2)
     assert candidate_holes(boot, 0.9, 0.01) == (1, 4)
     assert candidate_holes(boot, 0.9, 0.001) == (1, 2, 4)
-    assert candidate_holes(boot, 0.9, 1.0) == ()
+    assert candidate_holes(boot, 0.9, 0.5) == (4,)
+    assert candidate_holes(boot, 0.9, 1.0) == ()  # 1 blocks none, not even q = 1

@@ -10,8 +10,8 @@ description: >-
   per m^2 of free area) spans from far below to far above the paper's 400. Each run is
   simulated, built with the default build and evaluated against the true map. Development uses
   seeds 0-99 (--seeds 0:100). The verdict is asked to resolve the generator's smallest obstacles
-  (smallest_obstacle 0.2 m). The README reports held-out seeds 7000-7199, run once with version
-  0.5's code; 6000-6199 (before the candidate holes were blocked), 5000-5199 (verdict resolving
+  (smallest_obstacle 0.2 m). The README reports held-out seeds 7000-7199, run with version 0.5's
+  code at three roadmap risks (the count and verdict the same in each); 6000-6199 (before the candidate holes were blocked), 5000-5199 (verdict resolving
   0.3 m) and 4000-4199 (before the blur condition) were run once with earlier states of it. Seeds
   1000-1199, 2000-2199 and 3000-3199 were held out for earlier versions and have been looked at
   since.

@@ -119,6 +119,8 @@ def candidate_holes(boot: FeatureBootstrap, delta_max: float, risk: float) -> tu
     a non-significant arrow (those are unknown space already, see
     :func:`~swarmtopo.segmentation.segment_features`).
     """
+    if risk >= 1.0:  # blocks none, not even a hole of q = 1.0
+        return ()
     feats = boot.features
     return tuple(j for j in boot.candidates()
                  if boot.q[j] >= risk and not feats[j].significant and float(feats[j].death_clipped) < delta_max)

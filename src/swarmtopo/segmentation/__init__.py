@@ -33,7 +33,9 @@ Feature segmentation (:func:`segment_features`)
 The obstacles are the significant H1 features of the barcode that explored free space
 encloses, each grown to the half-maximum edge of the blurred score; low-probability regions
 attached to the boundary are walls when explored; what the data does not constrain is
-``unknown`` (``state == 2``), never an obstacle. See :func:`segment_features`.
+``unknown`` (``state == 2``), never an obstacle; so are the candidate holes that were not
+counted but may be obstacles (``Segmentation.candidates``), which stay explored for the count
+(``Segmentation.explored_state``). See :func:`segment_features`.
 
 ``state`` is 0 free, 1 obstacle or wall (exactly ``labels != 0``), 2 unknown
 (:data:`FREE`, :data:`OBSTACLE`, :data:`UNKNOWN`).

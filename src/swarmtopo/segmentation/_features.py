@@ -122,8 +122,9 @@ def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, sco
        dev seeds 0-4 of the paper's experiment, 4 robots x 800 s, the regions of non-significant
        arrows are where 29-42 AGVD cells entered a true obstacle; blocked as unknown, none do;
        on ``square-3`` with 50 robots x 160 s there are none. On the regime experiment's dev
-       seeds 0-99, blocking the grown candidate holes as well cut the roadmap cells inside true
-       obstacles from 719 to 448 and the planned-path points inside them from 32,736 to 5,376.)
+       seeds 0-99, blocking the grown candidate holes of ``q >= 0.1`` as well cut the roadmap cells
+       inside true obstacles from 719 to 449 and the planned-path points inside them from 32,736
+       to 19,468.)
 
     Examples
     --------
