@@ -108,14 +108,11 @@ def test_bag_in_odometry_frames_builds_the_same_map_and_exports_round_trip(tmp_p
     summary = load_summary(out)
     assert summary["n_obstacles"] == load_summary(reference)["n_obstacles"]
     np.testing.assert_allclose(maps["p_free"], ref_maps["p_free"], atol=1e-9)
-    # the robots are numbered in another order, so the bootstrap's resamples (and with them the
-    # candidate holes that the state marks unknown) differ; everything else is the same
-    np.testing.assert_array_equal(maps["state"] == 1, ref_maps["state"] == 1)
-    assert summary["unknown_regions"] == load_summary(reference)["unknown_regions"]
-    differ = maps["state"] != ref_maps["state"]
-    holes = summary["confidence_model"]["candidate_holes_m2"] + load_summary(reference)["confidence_model"][
-        "candidate_holes_m2"]
-    assert np.count_nonzero(differ) * 0.04 ** 2 <= holes + 1e-12
+    # the bag's topics /robot0../robot39 get the log's ids (natural order), so the bootstrap draws the
+    # same robot groups: the same state, candidate holes included, and the same count distribution
+    np.testing.assert_array_equal(maps["state"], ref_maps["state"])
+    assert summary["n_obstacles_confidence"] == pytest.approx(load_summary(reference)["n_obstacles_confidence"],
+                                                              abs=1e-9)
     assert summary["log"]["metadata"]["map_frame"] == "map"
     assert summary["warnings"] == [] and load_summary(reference)["warnings"] == []
 

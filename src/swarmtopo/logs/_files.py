@@ -26,7 +26,7 @@ def read_log(path: str | Path, *, topics: Iterable[str] | str | None = None,
     - ``*.bag``: a ROS 1 bag; a folder holding ``metadata.yaml``: a ROS 2 bag (sqlite3 or mcap);
       ``*.db3`` / ``*.mcap``: a ROS 2 storage file, standing for its whole bag folder when
       ``metadata.yaml`` is beside it, read on its own otherwise. Each topic of type
-      PoseWithCovarianceStamped or Odometry is one robot, numbered in sorted topic order; see
+      PoseWithCovarianceStamped or Odometry is one robot, numbered in natural topic order; see
       :func:`swarmtopo.logs.read_bag`.
 
     `topics` (ROS bags only) restricts the robots to these topics; ``None`` takes every topic of

@@ -9,7 +9,9 @@ Each selected topic is one robot. A record is one message of type
 - covariance: from the row-major 6x6 ``pose.covariance`` ``c``: ``var_x = c[0]``,
   ``cov_xy = c[1]``, ``var_y = c[7]``.
 
-Robot ids follow the sorted topic names (0, 1, ...); ``metadata["topics"]`` maps topic -> id.
+Robot ids follow the topic names in natural order (0, 1, ...; numbers by value, so
+``/robot2`` comes before ``/robot10``): topics named after robot ids keep those ids.
+``metadata["topics"]`` maps topic -> id.
 When every robot topic ``<ns>/<name>`` has a sibling ``<ns>/ground_truth`` topic
 (PoseStamped, Odometry or PoseWithCovarianceStamped), ``true_pos`` is filled with the
 ground-truth position whose ``header.stamp`` is nearest to each record's stamp.
@@ -32,6 +34,7 @@ one the topic and the 0-based message index within the topic (in bag order).
 from __future__ import annotations
 
 import functools
+import re
 import warnings
 from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
@@ -146,10 +149,20 @@ def _is_ground_truth(topic: str) -> bool:
     return topic.rsplit("/", 1)[-1] == GROUND_TRUTH_NAME
 
 
+def natural_key(name: str) -> tuple[tuple[int, int, str], ...]:
+    """Sort key of a topic name in natural order: runs of digits compare by value.
+
+    >>> sorted(["/robot10", "/robot2", "/robot1/odom", "/a"], key=natural_key)
+    ['/a', '/robot1/odom', '/robot2', '/robot10']
+    """
+    return tuple((1, int(part), part) if part.isdigit() else (0, 0, part) for part in re.split(r"(\d+)", name))
+
+
 def _select(source: str, found: dict[str, str], topics: list[str] | None) -> list[str]:
     expected = " or ".join(SUPPORTED_TYPES)
     if topics is None:
-        chosen = sorted(t for t, m in found.items() if m in SUPPORTED_TYPES and not _is_ground_truth(t))
+        chosen = sorted((t for t, m in found.items() if m in SUPPORTED_TYPES and not _is_ground_truth(t)),
+                        key=natural_key)
         if not chosen:
             hint = ""
             if any(m == POSE_STAMPED for t, m in found.items() if not _is_ground_truth(t)):
@@ -166,7 +179,7 @@ def _select(source: str, found: dict[str, str], topics: list[str] | None) -> lis
                                  f"expected {expected}")
         if msgtype not in SUPPORTED_TYPES:
             raise LogFormatError(f"{source}: topic {name}: unsupported type {msgtype}; expected {expected}")
-    return sorted(topics)
+    return sorted(topics, key=natural_key)
 
 
 def read_bag(path: str | Path, *, topics: Iterable[str] | str | None = None,
@@ -190,7 +203,7 @@ def read_bag(path: str | Path, *, topics: Iterable[str] | str | None = None,
     Returns
     -------
     RobotLog
-        Robots numbered in sorted topic order; ``metadata`` holds ``format``, ``bag``,
+        Robots numbered in natural topic order (:func:`natural_key`); ``metadata`` holds ``format``, ``bag``,
         ``topics`` (topic -> robot id), ``msgtypes``, ``t0_ns`` and, when used,
         ``ground_truth`` (robot topic -> ground-truth topic).
 
