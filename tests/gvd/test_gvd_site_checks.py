@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy import ndimage
 
 from swarmtopo.errors import ParameterError
 from swarmtopo.grid import Grid
@@ -31,6 +32,12 @@ def reference_obstacles(obs: np.ndarray) -> str | None:
         if bad.any():
             iy, ix = np.argwhere(bad)[0]
             return f"along {axis} at (iy, ix) = ({iy}, {ix})"
+    comp, n = ndimage.label(obs == -1)  # 4-connected components of the -1 cells, in scan order
+    touching = np.zeros(n + 1, dtype=bool)
+    touching[np.concatenate([comp[0], comp[-1], comp[:, 0], comp[:, -1]])] = True
+    if not touching[1:].all():
+        iy, ix = np.argwhere(comp == int(np.flatnonzero(~touching[1:])[0]) + 1)[0]
+        return f"labelled -1 at (iy, ix) = ({iy}, {ix}) does not touch the grid boundary"
     return None
 
 
@@ -76,8 +83,8 @@ def test_obstacle_checks_match_the_numpy_rules(ny, nx, seed, density):
         obs[:, -1] = np.minimum(obs[:, -1], 0)
     ref = reference_obstacles(obs)
     got = message(validate_obstacles, obs, Grid(0.1, (0.0, 0.0), obs.shape))
-    if ref is None:  # the -1 components rule comes last and is not redone here
-        assert got is None or "does not touch the grid boundary" in got
+    if ref is None:
+        assert got is None, got
     else:
         assert got is not None and ref in got, (ref, got)
 
