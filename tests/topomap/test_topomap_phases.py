@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
 
-from _reference.digital import betti_1, reduced_edges
+from _reference.digital import betti_1, reduced_edges, reduced_neighbours
 from swarmtopo.grid import Grid
 from swarmtopo.topomap import ClearanceField, cycle_rank, graph_cells
 from swarmtopo.topomap._cells import assign_removed, block_cells, cell_graph, find_nodes, thin_blocks, trace_chains
@@ -84,6 +84,7 @@ def test_cell_graph_is_the_reduced_adjacency(m):
             (ay, ax), (by, bx) = cg.cells[a], cg.cells[b]
             assert max(abs(ay - by), abs(ax - bx)) == 1
     assert sum(len(nb) for nb in cg.nbrs) == 2 * reduced_edges(m)
+    assert cg.nbrs == reduced_neighbours(m)  # the same lists in the same order as whole-grid masks
     in_block = block_cells(m)[m]
     np.testing.assert_array_equal(cg.junction, (cg.degree >= 3) | in_block)
 

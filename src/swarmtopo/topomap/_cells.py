@@ -26,7 +26,7 @@ import numpy as np
 from .._digital import RING, simple_point_lut
 
 __all__ = ["CellGraph", "Chain", "Skeleton", "assign_removed", "block_cells", "blocks", "cell_graph", "find_nodes",
-           "reduced_adjacency", "thin_blocks", "trace_chains"]
+           "thin_blocks", "trace_chains"]
 
 
 # --------------------------------------------------------------------------- topology helpers
@@ -94,27 +94,6 @@ def thin_blocks(mask: np.ndarray) -> np.ndarray:
     return m
 
 
-def reduced_adjacency(m: np.ndarray) -> list[tuple[np.ndarray, tuple[int, int]]]:
-    """For each of the 8 directions of ``RING``, the (ny, nx) bool mask of cells adjacent that way.
-
-    Two cells are adjacent when they are 4-neighbours, or diagonal neighbours with neither of the
-    two cells they share as 4-neighbours in the set.
-    """
-    ny, nx = m.shape
-    p = np.pad(m, 1)
-
-    def sh(dy: int, dx: int) -> np.ndarray:
-        return p[1 + dy:1 + dy + ny, 1 + dx:1 + dx + nx]
-
-    out = []
-    for dy, dx in RING:
-        adj = m & sh(dy, dx)
-        if dy and dx:
-            adj = adj & ~sh(dy, 0) & ~sh(0, dx)
-        out.append((adj, (dy, dx)))
-    return out
-
-
 # --------------------------------------------------------------------------- phase 2: cell graph
 
 
@@ -154,8 +133,8 @@ def cell_graph(keep: np.ndarray) -> CellGraph:
     idx = np.full(keep.shape, -1, dtype=np.int64)
     idx[cells[:, 0], cells[:, 1]] = np.arange(n)
     nbrs: list[list[int]] = [[] for _ in range(n)]
-    # reduced_adjacency's rule on the cells' own neighbourhoods (the same lists in the same order:
-    # direction by direction, cells in row-major order), without a pass over the whole grid
+    # reduced neighbours: 4-neighbours, and diagonal neighbours sharing no 4-neighbour in the set,
+    # read from the cells' own neighbourhoods (direction by direction, cells in row-major order)
     pad = np.pad(idx, 1, constant_values=-1)
     ys, xs = cells[:, 0] + 1, cells[:, 1] + 1
     near = {d: pad[ys + d[0], xs + d[1]] for d in RING}
