@@ -223,3 +223,18 @@ def test_the_roadmap_risk_defaults_to_the_doubt_the_verdict_allows():
 def test_the_roadmap_risk_must_be_a_probability(bad):
     with pytest.raises(ParameterError, match="roadmap_risk"):
         ConfidenceParams(roadmap_risk=bad)
+
+
+def test_a_map_that_would_miss_its_smallest_obstacle_is_never_confident():
+    ev = [obstacle(1, 0.999, area=0.05)]
+    assert verdict(ev, [], detection=0.9).verdict == "confident"  # at the confidence: enough
+    faint = verdict(ev, [], detection=0.63)
+    assert faint.verdict == "uncertain" and faint.confidence > 0.99 and faint.n_obstacles == 1
+    assert "would be counted with probability 0.63 < 0.9" in faint.reason and "0.3 m" in faint.reason
+    assert "less position uncertainty" in faint.advice
+    assert verdict(ev, [], detection=0.63, params=ConfidenceParams(confidence=0.6)).verdict == "confident"
+    # with the blur too wide as well, the advice is given once
+    both = verdict(ev, [], detection=0.2, blur_fwhm_m=0.5)
+    assert both.advice.count("less position uncertainty") == 1 and "blur" in both.reason
+    with pytest.raises(ParameterError, match="detection"):
+        verdict(ev, [], detection=1.5)

@@ -199,7 +199,8 @@ def test_a_blurred_log_is_uncertain_and_names_the_blur():
     domain = load_domain("square-1")
     log = simulate(domain, SimulationParams(n_robots=50, duration=160.0), rng=4)
     params = BuildParams(resolution=RESOLUTION, confidence=ConfidenceParams(n_bootstrap=8))
-    clean = build_map(log, domain, params).summary()
+    clean_result = build_map(log, domain, params)
+    clean = clean_result.summary()
     sigma = np.sqrt(0.5 * (log.cov[:, 0, 0] + log.cov[:, 1, 1]))
     expected = 2 * math.sqrt(2 * math.log(2)) * math.sqrt(2) * float(np.median(sigma))
     assert clean["confidence_model"]["blur_fwhm_m"] == pytest.approx(expected, rel=1e-9)
@@ -209,6 +210,19 @@ def test_a_blurred_log_is_uncertain_and_names_the_blur():
     assert blurred["confidence_model"]["blur_fwhm_m"] == pytest.approx(4 * expected, rel=1e-9) and 4 * expected > 0.3
     assert blurred["verdict"] == "uncertain" and "positional blur" in blurred["reason"]
     assert "less position uncertainty" in blurred["advice"]
+    # the smallest obstacle's detection power: over the free cells covered at the level, and lost to the blur
+    from swarmtopo.confidence import detection_power
+
+    cm = clean["confidence_model"]
+    pm = clean_result.probability
+    explored_free = (clean_result.state == 0) & (clean_result.coverage >= cm["level"])
+    again = detection_power(pm.score, explored_free, scale=pm.scale, C=pm.C, sigma_eff_m=cm["sigma_eff_m"],
+                            width_m=cm["smallest_obstacle_m"], sigma_p=cm["sigma_p"],
+                            pi_star=cm["persistence_threshold"])
+    assert cm["smallest_obstacle_detection"] == pytest.approx(again.power, rel=1e-12)
+    assert cm["smallest_obstacle_detection"] >= 0.9 and "would be counted" not in clean["reason"]
+    assert blurred["confidence_model"]["smallest_obstacle_detection"] < 0.5
+    assert "would be counted with probability" in blurred["reason"]
 
 
 def test_candidate_holes_are_the_uncounted_finite_holes_at_or_above_the_risk():

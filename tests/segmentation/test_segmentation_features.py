@@ -290,3 +290,50 @@ def test_candidate_holes_grow_as_obstacles_do_and_are_blocked_but_explored():
     assert not run(p, feats).candidates.any()
     with pytest.raises(ParameterError, match="candidates"):
         run(p, feats, candidates=[5])
+
+
+def _fit_setup(truth, core):
+    """The smoothed score of a blurred `truth` (free level 1) as segment_features smooths it, the
+    core's ids and its nearest-core maps."""
+    from swarmtopo.segmentation._features import SMOOTH_SIGMAS, smoothed_score
+    from swarmtopo.segmentation._grow import nearest_core
+
+    smooth = smoothed_score(blurred(truth), SMOOTH_SIGMAS * BLUR)
+    ids = core.astype(np.int32)
+    return smooth, ids, nearest_core(ids)
+
+
+def test_the_fitted_level_of_a_straight_edge_is_half_its_height():
+    from swarmtopo.segmentation._features import BLUR_SMOOTHED
+    from swarmtopo.segmentation._grow import fit_thresholds
+
+    shape = (80, 120)
+    truth = np.zeros(shape, bool)
+    truth[:, :60] = True  # a wall-like straight edge at x = 60
+    core = np.zeros(shape, bool)
+    core[:, :54] = True  # within the reach of 3 sigma_eff of the edge
+    smooth, ids, near = _fit_setup(truth, core)
+    thr = fit_thresholds(ids, np.array([1.0]), smooth, sigma_cells=BLUR_SMOOTHED * BLUR, reach_cells=3 * BLUR,
+                         avoid=np.zeros(shape, bool), nearest=near)
+    assert thr[0] == pytest.approx(0.5, abs=0.051)  # one step of the levels' grid
+    nan = fit_thresholds(ids, np.array([np.nan]), smooth, sigma_cells=BLUR_SMOOTHED * BLUR, reach_cells=3 * BLUR,
+                         avoid=np.zeros(shape, bool), nearest=near)
+    assert np.isnan(nan[0])
+
+
+@pytest.mark.parametrize("radius", [5, 6, 8, 12])
+def test_a_small_disc_grows_past_its_half_height_contour_to_its_edge(radius, monkeypatch):
+    # a disc of radius comparable to the blur (3 cells) blocks less than half the blur at its edge,
+    # so its half-height contour lies inside it; the fitted level reaches the edge
+    import swarmtopo.segmentation._grow as grow_module
+
+    shape = (80, 80)
+    truth = disc(shape, 40, 40, radius)
+    p = blurred(truth)
+    seg = run(p, [hole((40, 40), birth=0.6, death=0.9)])  # mid-life 0.75: a core well inside
+    check_consistent(seg)
+    fitted = iou(seg.labels == 1, truth)
+    assert fitted >= 0.85
+    monkeypatch.setattr(grow_module, "FIT_LEVELS", (0.5,))  # the half-height rule alone
+    half = iou(run(p, [hole((40, 40), birth=0.6, death=0.9)]).labels == 1, truth)
+    assert half < fitted

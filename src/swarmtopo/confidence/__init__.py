@@ -20,7 +20,8 @@ the map, and what data would make it surer?":
 Modules
 -------
 ``_params`` (:class:`ConfidenceParams`), ``_bootstrap`` (:func:`bootstrap_features`), ``_count``
-(:func:`count_distribution`), ``_verdict`` (:class:`ObstacleEvidence`, :class:`Verdict`,
+(:func:`count_distribution`), ``_resolution`` (:func:`detection_power`: would the smallest
+obstacle have been counted?), ``_verdict`` (:class:`ObstacleEvidence`, :class:`Verdict`,
 :func:`verdict`) and ``_evidence`` (from the segmentation's result to
 the verdict's inputs).
 """
@@ -29,6 +30,7 @@ from ._bootstrap import Q_MIN, SIGMA_P_NONE, FeatureBootstrap, bootstrap_feature
 from ._count import count_distribution
 from ._evidence import SegmentationLike, evidence_from_maps, evidence_from_segmentation
 from ._params import ConfidenceParams
+from ._resolution import Detection, centre_fraction, detection_power
 from ._verdict import (
     DISTRIBUTION_MIN,
     FWHM_PER_SIGMA,
@@ -50,6 +52,7 @@ __all__ = [
     "SIGMA_P_CALIBRATED",
     "SIGMA_P_NONE",
     "ConfidenceParams",
+    "Detection",
     "FeatureBootstrap",
     "ObstacleEvidence",
     "RegionLike",
@@ -57,7 +60,9 @@ __all__ = [
     "UnknownRegion",
     "Verdict",
     "bootstrap_features",
+    "centre_fraction",
     "count_distribution",
+    "detection_power",
     "detection_probability",
     "evidence_from_maps",
     "evidence_from_segmentation",

@@ -29,7 +29,9 @@ class ConfidenceParams:
         Width, metres (``> 0``), of the smallest obstacle the verdict must be able to see
         (default 0.3, the smallest obstacle of the paper's scenarios). The verdict is
         ``"uncertain"`` when the map's positional blur is wider (its FWHM, Rayleigh's resolution
-        criterion): an obstacle that small may be blurred away without a trace in the barcode.
+        criterion): an obstacle that small may be blurred away without a trace in the barcode;
+        and also when such an obstacle in explored free space would be counted with probability
+        below ``confidence`` (:func:`~swarmtopo.confidence.detection_power`).
     roadmap_risk : float or None
         In ``(0, 1]``: a hole that is not counted but is an obstacle with probability ``q`` at
         least this (the candidates of the count's distribution) is marked unknown, grown as an

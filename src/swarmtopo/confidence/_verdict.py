@@ -12,7 +12,9 @@ The reported count is the number of counted obstacles; its distribution is the P
 of the ``q`` of the explored candidates with ``q > Q_MIN``. The verdict is ``"confident"`` iff
 ``P(K = count) >= confidence``, no unknown region is larger than the smallest counted obstacle
 (0.01 m^2 when none is counted), the map is no noisier than the maps the count rule was
-calibrated on, and its positional blur is no wider than the smallest obstacle to resolve.
+calibrated on, its positional blur is no wider than the smallest obstacle to resolve, and an
+obstacle that small would be counted with probability at least ``confidence``
+(:func:`~swarmtopo.confidence.detection_power`).
 """
 
 from __future__ import annotations
@@ -238,7 +240,8 @@ def _blur_advice(blur_m: float, smallest_m: float) -> str:
 
 def verdict(evidence: Sequence[ObstacleEvidence], unknown: Sequence[RegionLike], *,
             duration_s: float | None = None, params: ConfidenceParams | None = None,
-            sigma_p: float | None = None, blur_fwhm_m: float | None = None) -> Verdict:
+            sigma_p: float | None = None, blur_fwhm_m: float | None = None,
+            detection: float | None = None) -> Verdict:
     """The count, its distribution and confidence, the verdict, its reason and advice.
 
     Parameters
@@ -287,7 +290,8 @@ def verdict(evidence: Sequence[ObstacleEvidence], unknown: Sequence[RegionLike],
     noisy = sigma_p is not None and check_number(sigma_p, "sigma_p", low=0.0) > SIGMA_P_CALIBRATED
     blurred = (blur_fwhm_m is not None
                and check_number(blur_fwhm_m, "blur_fwhm_m", low=0.0) > cp.smallest_obstacle_m)
-    if conf >= cp.confidence and not big and not noisy and not blurred:
+    faint = detection is not None and check_number(detection, "detection", low=0.0, high=1.0) < cp.confidence
+    if conf >= cp.confidence and not big and not noisy and not blurred and not faint:
         reason = (f"P(N_O = {n}) = {conf:.3f} >= {cp.confidence:g} and no unknown region is larger than "
                   f"{area:.3g} m^2")
         return Verdict("confident", reason, "", n, conf, dist, counted)
@@ -310,4 +314,11 @@ def verdict(evidence: Sequence[ObstacleEvidence], unknown: Sequence[RegionLike],
         reasons.append(f"the positional blur (FWHM {blur_fwhm_m:.2f} m) is wider than the smallest obstacle to "
                        f"resolve ({cp.smallest_obstacle_m:g} m): obstacles that small may be blurred away")
         advice.append(_blur_advice(float(blur_fwhm_m or 0.0), cp.smallest_obstacle_m))
+    if faint:
+        reasons.append(f"an obstacle of {cp.smallest_obstacle_m:g} m in the explored space would be counted with "
+                       f"probability {detection:.2f} < {cp.confidence:g}: its hole would be too shallow against "
+                       f"the noise, so one may be missed")
+        if not blurred:
+            advice.append("records with less position uncertainty (shorter runs, better odometry or position "
+                          "resets), or more robots for less noise")
     return Verdict("uncertain", "; ".join(reasons), "; ".join(advice), n, conf, dist, counted)

@@ -178,7 +178,7 @@ def _evidence_build(log: RobotLog, domain: Domain, grid: Grid, params: BuildPara
         boot = evidence_bootstrap(tiles, pmap, barcode, cov, params)
     with stages.stage("segmentation", "segmentation"):
         seg = evidence_segmentation(pmap, boot, cov, params)
-        assessment = evidence_assessment(boot, seg, cov, grid, params, duration_s=log_duration(log))
+        assessment = evidence_assessment(boot, seg, cov, pmap, params, duration_s=log_duration(log))
     with stages.stage("wave propagation", "wave_propagation"):
         agvd = wave_propagation(seg.labels, seg.boundary, grid, method=params.gvd.method, unknown=seg.unknown,
                                 roadmap=params.gvd.roadmap)

@@ -30,7 +30,14 @@ from typing import Any
 import numba
 import numpy as np
 
-from ..confidence import FWHM_PER_SIGMA, FeatureBootstrap, bootstrap_features, evidence_from_segmentation, verdict
+from ..confidence import (
+    FWHM_PER_SIGMA,
+    FeatureBootstrap,
+    bootstrap_features,
+    detection_power,
+    evidence_from_segmentation,
+    verdict,
+)
 from ..grid import Grid
 from ..logs import RobotLog
 from ..probability import (
@@ -147,19 +154,29 @@ def log_duration(log: RobotLog) -> float | None:
     return span if span > 0 else None
 
 
-def evidence_assessment(boot: FeatureBootstrap, seg: Segmentation, coverage: Coverage, grid: Grid,
+def evidence_assessment(boot: FeatureBootstrap, seg: Segmentation, coverage: Coverage, pmap: ProbabilityMap,
                         params: BuildParams, *, duration_s: float | None) -> Assessment:
     """Phase 5: the count's distribution and confidence, the verdict, and each obstacle's confidence.
 
     Each obstacle takes the ``q`` of its own feature (``Segmentation.feature_index``); the other
     candidates are placed by their death cells (:func:`~swarmtopo.confidence.evidence_from_maps`);
     the unknown regions are the segmentation's. The advice names the extra time each poorly
-    covered region needs, from `duration_s` (:func:`log_duration`).
+    covered region needs, from `duration_s` (:func:`log_duration`). The verdict also asks whether
+    an obstacle of ``smallest_obstacle_m`` would have been counted
+    (:func:`~swarmtopo.confidence.detection_power` over the free cells covered at ``level``).
     """
+    grid = pmap.grid
+    cp, topo = params.confidence, params.topology
     evidence = evidence_from_segmentation(boot, seg, grid)
     blur = FWHM_PER_SIGMA * coverage.sigma_eff_m
-    v = verdict(evidence, seg.unknown_regions, duration_s=duration_s, params=params.confidence, sigma_p=boot.sigma_p,
-                blur_fwhm_m=blur)
+    explored_free = (seg.state == 0) & (coverage.coverage >= cp.level)
+    detection = detection_power(pmap.score, explored_free, scale=pmap.scale, C=pmap.C,
+                                sigma_eff_m=coverage.sigma_eff_m, width_m=cp.smallest_obstacle_m,
+                                sigma_p=boot.sigma_p, pi_star=boot.pi_star, delta_min=topo.delta_min,
+                                delta_max=topo.delta_max) if pmap.scale > 0 else None
+    power = None if detection is None else detection.power
+    v = verdict(evidence, seg.unknown_regions, duration_s=duration_s, params=cp, sigma_p=boot.sigma_p,
+                blur_fwhm_m=blur, detection=power)
     obstacles = tuple(ObstacleReport(o.label, o.centroid, o.area_m2, float(o.q)) for o in v.obstacles)
     model: dict[str, Any] = {
         "sigma_p": boot.sigma_p,
@@ -167,6 +184,7 @@ def evidence_assessment(boot: FeatureBootstrap, seg: Segmentation, coverage: Cov
         "sigma_eff_m": coverage.sigma_eff_m,
         "blur_fwhm_m": blur,
         "smallest_obstacle_m": params.confidence.smallest_obstacle_m,
+        "smallest_obstacle_detection": power,
         "coverage_scale_m": coverage.scale_m,
         "n_bootstrap": boot.n_bootstrap,
         "level": params.confidence.level,

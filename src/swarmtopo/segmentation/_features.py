@@ -6,8 +6,8 @@ Phases (each a plain function of explicit data, see :mod:`~swarmtopo.segmentatio
 1. :func:`~._cores.feature_cores`: the core of each significant feature at its mid-life level;
 2. :func:`~._cores.wall_cores`: the low-probability regions attached to the grid boundary;
 3. :func:`explored`: the explored test on each core's outer ring;
-4. :func:`~._grow.grow_to_edge`: growth of the explored cores to the half-maximum of the smoothed
-   score;
+4. :func:`~._grow.grow_to_edge`: growth of the explored cores to the edge level of the smoothed
+   score that best explains its blur;
 5. :func:`assemble`: labels, boundaries, the three-state map and the unknown regions.
 """
 
@@ -40,6 +40,11 @@ REACH_SIGMAS = 3.0
 #: ``lam_ring`` is this quantile of the smoothed score on the ring (None: the ring's mean; see
 #: :mod:`~swarmtopo.segmentation._grow`).
 RING_QUANTILE: float | None = 0.9
+#: The score is smoothed by a Gaussian of this many ``sigma_eff`` before the growth.
+SMOOTH_SIGMAS: float = 0.5
+#: The blur of the smoothed score in ``sigma_eff``: the records' blur ``sigma_eff`` and the
+#: smoothing add in quadrature.
+BLUR_SMOOTHED: float = math.sqrt(1.0 + SMOOTH_SIGMAS ** 2)
 #: At most this many growth passes (:func:`~swarmtopo.segmentation._grow.grow_to_edge`).
 GROW_PASSES = 3
 
@@ -113,9 +118,11 @@ def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, sco
        otherwise its cells are unknown: explored free space must enclose an obstacle.
     3. *Growth.* ``lam_ring`` is the level of the smoothed score (the score smoothed by a
        Gaussian of ``sigma_eff / 2``) on the ring, its 90th percentile (the ring's inner cells
-       lie in the blur of the edge); within ``3 sigma_eff`` the region takes the cells below
-       ``lam_ring / 2`` connected to it, the half-maximum edge of a blurred step. The growth is
-       repeated (at most 3 passes) with ``lam_ring`` read on the ring of the grown region.
+       lie in the blur of the edge); within ``3 sigma_eff`` the region takes the cells connected
+       to it below the threshold whose level set, blurred, best explains the smoothed score
+       (least squares; ``lam_ring / 2``, the half-maximum edge of a blurred step, for a straight
+       edge; see :func:`~._grow.fit_thresholds`). The growth is repeated (at most 3 passes) with
+       ``lam_ring`` read on the ring of the grown region.
     4. *State.* 1 on obstacles and walls, 2 on the other cells whose coverage is below `level`,
        on unexplored regions, on the regions of `uncertain` features and on the grown
        `candidates`, 0 elsewhere. (On
@@ -141,7 +148,7 @@ def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, sco
     values, sc, cov, sigma, lv = _check(p_free, score, coverage, sigma_eff_m, grid, level, delta_min, delta_max)
     feats = _check_features(features, grid)
     h = grid.resolution
-    smooth = smoothed_score(sc, 0.5 * sigma / h)
+    smooth = smoothed_score(sc, SMOOTH_SIGMAS * sigma / h)
     w = float(delta_max)
     cores = feature_cores(values, feats)
     if uncertain is None:
@@ -161,7 +168,7 @@ def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, sco
     index = np.arange(lam.size)
     grown = grow_to_edge(growing.astype(np.int32), lam, cov, smooth, ring_cells=ring, quantile=RING_QUANTILE,
                          reach_cells=REACH_SIGMAS * sigma / h, avoid=avoid, interior=(index < n_f) | (index >= n_f + n_w),
-                         iterations=GROW_PASSES)
+                         iterations=GROW_PASSES, sigma_cells=BLUR_SMOOTHED * sigma / h)
     owners = np.asarray(cores.owner, dtype=np.int64)[ok_f]
     held = grown > n_f + n_w
     grown = np.where(held, 0, grown)

@@ -7,11 +7,25 @@
   the core lies inside the true edge, so the ring's *mean* underestimates that level and the
   growth stops short: on the presets, 50 robots x 160 s, seeds 0-1, the mean gives a mean IoU
   of 0.74 with the true obstacles, the 90th percentile 0.82.)
-- :func:`grow`: a blurred step ``lam_ring * Phi(x / sigma)`` crosses half its height at the
-  edge, so a core grows by the cells whose smoothed score is below ``lam_ring / 2``, within
+- :func:`grow`: a core grows by the cells whose smoothed score is below its threshold, within
   ``reach`` of it (nearest to it of the growing cores) and 4-connected to it.
-  :func:`grow_to_edge` repeats it with ``lam_ring`` read on the ring of the grown region (a
-  core deep inside its edge has its ring in the blur). Grown regions never
+- :func:`fit_thresholds`: each core's threshold is *fitted* to its blur. A blurred straight
+  edge ``lam Phi(x / sigma)`` crosses half its height at the edge, but a small or convex obstacle
+  blocks less than half the blur's mass at its edge (and a concave one more), so the half-height
+  contour lies inside a small obstacle: on the regime sweep's development seeds (0-99, 74
+  obstacles of 18 runs whose count was right) the half-height rule found 75 % of the obstacles'
+  cells, with 96 % precision, 1.6 cm short of the edge on average, and a mean IoU of 0.72. So the
+  candidate shapes are the level sets ``S_c = {smooth < c}`` (``c = (1 - b) lam_ring`` for the
+  blocked fractions ``b`` of :data:`FIT_LEVELS`), and the one chosen is the one whose blurred
+  indicator explains the smoothed score best: it minimises
+  ``sum (smooth - lam_hat (1 - G * 1_S))^2`` over the core's zone and ``2 sigma`` beyond, with ``G`` the map's blur (a
+  Gaussian of ``sqrt(sigma_eff^2 + sigma_smooth^2)``: the records' blur and the smoothing) and
+  ``lam_hat`` the free level fitted in closed form for each shape (least squares), the other
+  regions held at their half-height shapes. On those seeds this finds 86 % of the cells with
+  89 % precision, no bias (0.0 cm), and a mean IoU of 0.77.
+- :func:`grow_to_edge` repeats the fit and the growth with ``lam_ring`` read on the ring of the
+  grown region (a core deep inside its edge has its ring in the blur, so its first family of
+  levels is too low). Grown regions never
   become 4-adjacent to each other or to cells to `avoid`, and interior regions never reach the
   grid border: a growth cell that would is dropped (with any cell it cut off), so the grown
   regions keep the topology of the cores.
@@ -27,7 +41,11 @@ from scipy import ndimage
 from .._digital import CROSS
 from .._edt import distance_and_feature_transform
 
-__all__ = ["grow", "grow_to_edge", "nearest_core", "ring_stats"]
+__all__ = ["FIT_LEVELS", "fit_thresholds", "grow", "grow_to_edge", "nearest_core", "ring_stats"]
+
+#: Blocked fractions ``b`` of the blur at the edge that the fit tries (0.5 for a straight edge):
+#: the candidate thresholds are ``(1 - b) lam_ring``.
+FIT_LEVELS: tuple[float, ...] = tuple(float(v) for v in np.linspace(0.15, 0.75, 13))
 
 
 def _crop(sl: tuple[slice, slice], pad: int, shape: tuple[int, ...]) -> tuple[slice, slice]:
@@ -109,14 +127,14 @@ def nearest_core(ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def grow(ids: np.ndarray, thresholds: np.ndarray, smooth: np.ndarray, *, reach_cells: float, avoid: np.ndarray,
          interior: np.ndarray, nearest: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
-    """Grow cores to the half-maximum of the smoothed score (see the module docstring).
+    """Grow cores to their thresholds of the smoothed score (see the module docstring).
 
     Parameters
     ----------
     ids : (ny, nx) ndarray of int32
         Cores ``1..n`` (disjoint, pairwise not 4-adjacent).
     thresholds : (n,) ndarray of float64
-        ``lam_ring / 2`` of each core.
+        Each core's threshold on the smoothed score (:func:`fit_thresholds`; NaN: no growth).
     smooth : (ny, nx) ndarray of float64
         Smoothed score.
     reach_cells : float
@@ -145,21 +163,88 @@ def grow(ids: np.ndarray, thresholds: np.ndarray, smooth: np.ndarray, *, reach_c
     return _attached(grown, ids)
 
 
+def fit_thresholds(ids: np.ndarray, lam: np.ndarray, smooth: np.ndarray, *, sigma_cells: float, reach_cells: float,
+                   avoid: np.ndarray, nearest: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """Each core's growth threshold on the smoothed score, fitted to the blur (module docstring).
+
+    Parameters
+    ----------
+    ids : (ny, nx) ndarray of int32
+        Cores ``1..n``.
+    lam : (n,) ndarray of float64
+        ``lam_ring`` of each core (NaN: no ring, no growth).
+    smooth : (ny, nx) ndarray of float64
+        Smoothed score.
+    sigma_cells : float
+        Standard deviation of the map's blur, cells (``> 0``).
+    reach_cells : float
+        Largest distance (cells, between centres) from a core cell to a growth cell.
+    avoid : (ny, nx) ndarray of bool
+        Cells no region may take.
+    nearest : tuple of two (ny, nx) ndarrays
+        :func:`nearest_core` of `ids`.
+
+    Returns
+    -------
+    (n,) ndarray of float64
+        ``(1 - b) lam_ring`` for the best ``b`` of :data:`FIT_LEVELS` (the first of equals), NaN
+        where ``lam_ring`` is NaN or not positive.
+    """
+    lam = np.asarray(lam, dtype=np.float64)
+    out = np.where(np.isfinite(lam) & (lam > 0), 0.5 * lam, np.nan)
+    dist, near = nearest
+    cores = ids != 0
+    zone = ~cores & ~avoid & (dist <= reach_cells)
+    half = cores | (zone & (smooth < np.concatenate([[-np.inf], 0.5 * lam])[near]))
+    # the fit is judged over the zone and the blur's width beyond it, so that it sees the edge
+    owned = np.where(cores | (~avoid & (dist <= reach_cells + 2.0 * sigma_cells)), near, 0)
+    pad = int(math.ceil(2.0 * sigma_cells)) + 1
+    for k, sl in enumerate(ndimage.find_objects(owned), start=1):
+        if sl is None or not np.isfinite(out[k - 1]):
+            continue
+        box = _crop(sl, pad, ids.shape)
+        mine = owned[box] == k
+        fixed = (half[box] & ~mine) | (ids[box] == k)
+        growable = mine & zone[box]
+        sm = smooth[box]
+        target = sm[mine]
+        best = math.inf
+        for b in FIT_LEVELS:
+            c = (1.0 - b) * float(lam[k - 1])
+            shape = (fixed | (growable & (sm < c))).astype(np.float64)
+            w = 1.0 - ndimage.gaussian_filter(shape, sigma_cells, mode="nearest")[mine]
+            ww = float(w @ w)
+            level = float(target @ w) / ww if ww > 0.0 else 0.0
+            err = float(np.sum((target - level * w) ** 2))
+            if err < best:
+                best, out[k - 1] = err, c
+    return out
+
+
 def grow_to_edge(ids: np.ndarray, lam: np.ndarray, coverage: np.ndarray, smooth: np.ndarray, *, ring_cells: float,
                  quantile: float | None, reach_cells: float, avoid: np.ndarray, interior: np.ndarray,
-                 iterations: int) -> np.ndarray:
-    """:func:`grow` from the cores, then again with ``lam_ring`` read on the ring of the grown regions.
+                 iterations: int, sigma_cells: float) -> np.ndarray:
+    """:func:`grow` from the cores to the :func:`fit_thresholds`, then again with ``lam_ring`` read
+    on the ring of the grown regions.
 
     The first ``lam_ring`` (`lam`, on the cores' rings) is low when a core lies deep inside its
     edge, because the ring then lies in the blur; each pass moves the ring out to the grown edge,
-    up to `iterations` passes or until nothing changes.
+    up to `iterations` passes or until nothing changes. `sigma_cells` is the map's blur, cells.
     """
-    near = nearest_core(ids) if (ids != 0).any() else None
-    grown = grow(ids, 0.5 * lam, smooth, reach_cells=reach_cells, avoid=avoid, interior=interior, nearest=near)
+    if not (ids != 0).any():
+        return ids.astype(np.int32, copy=True)
+    near = nearest_core(ids)
+
+    def once(levels: np.ndarray) -> np.ndarray:
+        thr = fit_thresholds(ids, levels, smooth, sigma_cells=sigma_cells, reach_cells=reach_cells, avoid=avoid,
+                             nearest=near)
+        return grow(ids, thr, smooth, reach_cells=reach_cells, avoid=avoid, interior=interior, nearest=near)
+
+    grown = once(lam)
     for _ in range(iterations - 1):
         again = ring_stats(grown, coverage, smooth, ring_cells, quantile)[:, 1]
         lam = np.where(np.isnan(again), lam, again)
-        new = grow(ids, 0.5 * lam, smooth, reach_cells=reach_cells, avoid=avoid, interior=interior, nearest=near)
+        new = once(lam)
         if np.array_equal(new, grown):
             break
         grown = new

@@ -1,0 +1,147 @@
+"""Would the map have counted the smallest obstacle? The detection power of a score map.
+
+The verdict's blur condition (Rayleigh's criterion) asks whether the smallest obstacle keeps less
+than half the free space's evidence at its centre. That is necessary, not sufficient: ``p_free``
+saturates (``1 - exp(-C min(1, s / scale))``), so an obstacle whose centre keeps a third of the
+evidence can still look free enough that its hole is shallower than the count's threshold.
+:func:`detection_power` predicts, from the map's own score, noise and blur, the probability that
+an obstacle of the smallest width placed in explored free space would be counted.
+
+The model, for an obstacle at a free cell of score ``s``:
+
+- The records' positional uncertainty convolves the robots' true density with the Gaussian of
+  standard deviation ``sigma_eff``; the true density is zero inside the obstacle. For the most
+  compact obstacle of width ``w``, the disc of radius ``R = w / 2``, the fraction of the free
+  density left at its centre is ``g = 1 - P(|X| < R) = exp(-R^2 / (2 sigma_eff^2))`` (Rayleigh
+  distribution of ``|X|``); any other shape of that width blocks more of the Gaussian.
+- The score at its centre is then ``g s``; its hole is born near the surrounding free level
+  ``p(s)`` (at most ``delta_max``) and dies at ``p(g s)`` (at least ``delta_min``), so its
+  expected persistence is ``p(s) - p(g s)``.
+- It is counted when that exceeds its threshold (:func:`~swarmtopo.topology.feature_threshold`:
+  ``pi*`` for an arrow, whose centre stays below ``delta_min``, else ``max(pi*, 4.5 sigma_p)``).
+  Birth and death each carry the map's noise ``sigma_p``, so the persistence carries
+  ``sqrt(2) sigma_p`` and the chance of counting it is
+  ``Phi((p(s) - p(g s) - threshold) / (sqrt(2) sigma_p))``.
+
+The detection power is the mean of that chance over the explored free cells: the probability
+that the count would include an obstacle of that width placed anywhere in them. Nothing in it is
+fitted.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import ndtr
+
+from .._validate import check_array, check_number
+from ..topology import feature_threshold
+
+__all__ = ["Detection", "centre_fraction", "detection_power"]
+
+
+def centre_fraction(width_m: float, sigma_eff_m: float) -> float:
+    """Fraction ``g = exp(-(w/2)^2 / (2 sigma_eff^2))`` of the free density left at the centre of a
+    disc obstacle of diameter `width_m` under a Gaussian blur of standard deviation `sigma_eff_m`.
+
+    Examples
+    --------
+    >>> round(centre_fraction(0.2, 0.1), 4)  # exp(-1/2)
+    0.6065
+    >>> centre_fraction(0.2, 0.0)
+    0.0
+    """
+    w = check_number(width_m, "width_m", low=0.0, low_open=True)
+    s = check_number(sigma_eff_m, "sigma_eff_m", low=0.0)
+    if s == 0.0:
+        return 0.0
+    return math.exp(-((0.5 * w) ** 2) / (2.0 * s * s))
+
+
+@dataclass(frozen=True)
+class Detection:
+    """The detection power of a map for its smallest obstacle.
+
+    Attributes
+    ----------
+    power : float
+        Mean over the explored free cells of the probability that a disc obstacle of width
+        ``width_m`` centred there would be counted, in ``[0, 1]`` (0 when no cell is explored).
+    width_m : float
+        The obstacle's width, metres (``ConfidenceParams.smallest_obstacle_m``).
+    centre_fraction : float
+        ``g``: the fraction of the free evidence left at its centre (:func:`centre_fraction`).
+    cells : int
+        Number of explored free cells averaged over.
+    """
+
+    power: float
+    width_m: float
+    centre_fraction: float
+    cells: int
+
+
+def detection_power(score: np.ndarray, explored_free: np.ndarray, *, scale: float, C: float, sigma_eff_m: float,
+                    width_m: float, sigma_p: float, pi_star: float, delta_min: float = 0.1,
+                    delta_max: float = 0.9) -> Detection:
+    """The probability that an obstacle of width `width_m` in explored free space would be counted.
+
+    Parameters
+    ----------
+    score : numpy.ndarray
+        (ny, nx) float64, the map's non-negative score (``ProbabilityMap.score``).
+    explored_free : numpy.ndarray
+        (ny, nx) bool, the cells averaged over: free (``state`` 0) and covered (coverage at least the
+        level).
+    scale : float, keyword-only
+        The score mapped to ``C`` (``ProbabilityMap.scale``, ``> 0``); ``p(s) = 1 - exp(-C min(1, s / scale))``.
+    C : float, keyword-only
+        Upper end of the rescaled score (``ProbabilityMap.C``).
+    sigma_eff_m : float, keyword-only
+        Standard deviation of the positional blur, metres (``Coverage.sigma_eff_m``).
+    width_m : float, keyword-only
+        Width of the smallest obstacle the count must see, metres.
+    sigma_p : float, keyword-only
+        The map's noise, the bootstrap standard deviation of ``p_free`` (``>= 0``).
+    pi_star : float, keyword-only
+        The significance threshold of an arrow (``FeatureBootstrap.pi_star``).
+    delta_min, delta_max : float, keyword-only
+        The filtration's range (defaults 0.1 and 0.9): a centre below ``delta_min`` never enters
+        (an arrow), and births are clipped at ``delta_max``.
+
+    Returns
+    -------
+    Detection
+
+    Examples
+    --------
+    A sharp map (blur far below the width) sees the obstacle wherever the free level is high:
+
+    >>> s = np.full((4, 4), 2.0)
+    >>> d = detection_power(s, s > 0, scale=2.0, C=math.log(10), sigma_eff_m=0.02, width_m=0.3,
+    ...                     sigma_p=0.03, pi_star=0.11)
+    >>> round(d.power, 3), d.cells
+    (1.0, 16)
+    """
+    sc = check_array(score, "score", ndim=2, dtype="float64", finite=True)
+    mask = check_array(explored_free, "explored_free", shape=sc.shape, dtype="bool")
+    scl = check_number(scale, "scale", low=0.0, low_open=True)
+    Cf = check_number(C, "C", low=0.0, low_open=True)
+    sp = check_number(sigma_p, "sigma_p", low=0.0)
+    ps = check_number(pi_star, "pi_star", low=0.0)
+    g = centre_fraction(width_m, sigma_eff_m)
+    s = sc[mask]
+    if s.size == 0:
+        return Detection(0.0, float(width_m), g, 0)
+    free = np.minimum(-np.expm1(-Cf * np.minimum(1.0, s / scl)), delta_max)
+    centre = -np.expm1(-Cf * np.minimum(1.0, g * s / scl))
+    arrow = centre < delta_min
+    threshold = np.where(arrow, feature_threshold(ps, sp, arrow=True), feature_threshold(ps, sp, arrow=False))
+    depth = free - np.maximum(centre, delta_min) - threshold
+    if sp == 0.0:
+        chance = (depth > 0.0).astype(np.float64)
+    else:
+        chance = ndtr(depth / (math.sqrt(2.0) * sp))
+    return Detection(float(np.mean(chance)), float(width_m), g, int(s.size))
