@@ -68,7 +68,10 @@ def test_q_is_the_normal_probability_of_exceeding_pi_star(clear):
     thr = np.array([boot.pi_star if f.death_clipped >= 0.9 else finite for f in boot.features])
     normal = np.array([detection_probability(np.array([x]), pi_star=t, tau=np.array([s]))[0]
                        for x, t, s in zip(pers, thr, boot.tau)])
-    np.testing.assert_allclose(boot.q[sig], normal[sig], rtol=1e-12)
+    # above it: the larger of the normal one and "not noise", the Gumbel tail of all the noise holes
+    mu_all, beta_all = noise_tail(pers[~sig])
+    real = np.exp(-np.exp(-(pers[sig] - mu_all) / beta_all))
+    np.testing.assert_allclose(boot.q[sig], np.maximum(normal[sig], real), rtol=1e-12)
     # below the threshold: the noise-tail share (at most 1/2), or the normal one for an outlier of the tail
     tail = noise_exceedance(pers[~sig], pi_star=finite)
     mu, beta = noise_tail(np.sort(pers[~sig])[::-1][1:])
@@ -141,7 +144,7 @@ def depth_at_threshold(pi_star: float) -> float:
     return lo
 
 
-def test_a_hole_at_the_threshold_is_not_confident(clear):
+def test_a_hole_at_the_threshold_far_above_the_noise_is_real_on_either_side(clear):
     # a finite bar (its core enters) at the finite-bar threshold max(pi*, 4.5 sigma_p)
     target = feature_threshold(clear[3].pi_star, clear[3].sigma_p, arrow=False)
     tiles = synthetic_tiles([(30, 30, 6, depth_at_threshold(target))])
@@ -150,13 +153,15 @@ def test_a_hole_at_the_threshold_is_not_confident(clear):
     i = int(np.argmax([f.persistence for f in boot.features]))
     own = feature_threshold(boot.pi_star, boot.sigma_p, arrow=boot.features[i].death_clipped >= 0.9)
     assert abs(boot.features[i].persistence - own) < 0.25 * boot.tau[i]
-    if boot.features[i].significant:  # counted: a replicate lifts it above the threshold half the time
-        assert 0.2 < boot.q[i] < 0.8
-    else:  # not counted, but far out of the noise holes' tail: taken for real
-        assert boot.q[i] >= 0.95
+    tau_only = detection_probability(np.array([boot.features[i].persistence]), pi_star=own, tau=boot.tau[i:i + 1])[0]
+    assert 0.2 < tau_only < 0.8  # a replicate lifts it above the threshold about half the time
+    assert boot.q[i] >= 0.95  # but the noise holes do not reach it: it is real, counted or not
     v = verdict(counted_evidence(boot), [], params=PARAMS)
-    assert v.confidence < 0.9 and v.verdict == "uncertain"
-    assert f"q = {boot.q[i]:.2f}" in v.reason
+    if boot.features[i].significant:  # counted: the count of one is confident
+        assert (v.verdict, v.n_obstacles) == ("confident", 1) and v.confidence >= 0.9
+    else:  # not counted: the count of none is unlikely, and the verdict names it
+        assert v.confidence < 0.9 and v.verdict == "uncertain"
+        assert f"q = {boot.q[i]:.2f}" in v.reason
 
 
 def test_a_faint_hole_that_the_noise_does_not_explain_makes_the_count_uncertain(clear):
@@ -267,3 +272,25 @@ def test_an_isolated_feature_below_the_threshold_is_taken_for_real():
     assert 0.2 < measured < 0.5 < 0.95 < unexplained
     assert q[-1] == pytest.approx(max(measured, unexplained), rel=1e-12)
     assert q[:-1].max() < 0.05
+
+
+def test_a_counted_feature_is_as_real_as_the_noise_tail_allows():
+    from swarmtopo.confidence._bootstrap import _feature_q
+
+    noise = np.random.default_rng(2).exponential(0.02, 300)
+    mu, beta = noise_tail(noise)
+    # at its threshold (0.32), far above the noise (mu + 3 beta < 0.2): real, whatever a replicate does
+    x = np.concatenate([noise, [0.33]])
+    sig = np.zeros(x.size, dtype=bool)
+    sig[-1] = True
+    q = _feature_q(x, sig, np.full(x.size, 0.32), np.full(x.size, 0.05), 0.32)
+    normal = detection_probability(np.array([0.33]), pi_star=0.32, tau=np.array([0.05]))[0]
+    assert 0.5 < normal < 0.6 and mu + 3 * beta < 0.2
+    assert q[-1] == pytest.approx(math.exp(-math.exp(-(0.33 - mu) / beta)), rel=1e-12) and q[-1] > 0.99
+    # amid noise that reaches it, the measurement model is the larger: the noise may have made it
+    loud = np.random.default_rng(3).exponential(0.08, 300)
+    y = np.concatenate([loud, [0.33]])
+    q2 = _feature_q(y, sig, np.full(y.size, 0.32), np.full(y.size, 0.05), 0.32)
+    m2, b2 = noise_tail(loud)
+    assert math.exp(-math.exp(-(0.33 - m2) / b2)) < normal
+    assert q2[-1] == pytest.approx(normal, rel=1e-12)

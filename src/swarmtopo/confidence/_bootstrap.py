@@ -22,8 +22,15 @@ are never used.
   ``R = max(3, 3 sigma_eff / h)`` cells; 0 when there is none; at least ``sigma_p / 4``.
 - ``q_f`` for a significant feature (persistence above its threshold: ``pi* = z sqrt(2) sigma_p``
   for an arrow, at least 4.5 ``sigma_p`` for a finite bar; :func:`~swarmtopo.topology.feature_threshold`)
-  is ``Phi((persistence_f - threshold_f) / tau_f)``: the probability that a replicate deployment
-  would again lift it above the threshold.
+  is the larger of ``Phi((persistence_f - threshold_f) / tau_f)``, the probability that a
+  replicate deployment would again lift it above the threshold, and ``exp(-exp(-(x - mu) / beta))``
+  (below), the probability that the largest noise hole stays below its persistence ``x``: that it
+  is not noise. The first alone answers whether the count would be repeated, not whether the
+  obstacle is real: a real obstacle just above the threshold gets 0.5 however far above the noise
+  it stands. On the regime sweep's development seeds 0-99, 12 of the 18 runs at paper-like
+  coverage whose count was right were uncertain, most of them for counted obstacles with ``q``
+  of 0.54-0.9; and no run of those seeds or of held-out seeds 7000-7199 (300 runs) counted too
+  many obstacles, so a counted feature's doubt lay in its repetition, not in its reality.
 - The features below the threshold are noise holes, hundreds of them: what can change the count
   is the largest of them crossing ``pi*`` in a replicate, not any one of them. Their upper tail is
   modelled as the maximum of many light-tailed values (Gumbel domain of attraction): with
@@ -200,7 +207,8 @@ def noise_exceedance(persistence: np.ndarray, *, pi_star: float) -> np.ndarray:
 
 def _feature_q(pers: np.ndarray, significant: np.ndarray, thresholds: np.ndarray, tau: np.ndarray,
                noise_threshold: float) -> np.ndarray:
-    """``q`` of every feature: measurement model above its threshold, noise tail below.
+    """``q`` of every feature: the larger of the measurement model and "not noise" above its
+    threshold (the noise tail of all the features below it), the noise tail below.
 
     `thresholds` holds each feature's own threshold (:func:`~swarmtopo.topology.feature_threshold`);
     the noise features' tail is measured against `noise_threshold`, the finite-bar threshold. A
@@ -210,6 +218,11 @@ def _feature_q(pers: np.ndarray, significant: np.ndarray, thresholds: np.ndarray
     """
     q: np.ndarray = ndtr((pers - thresholds) / tau)
     noise = ~significant
+    mu_all, beta_all = noise_tail(pers[noise])
+    if beta_all > 0.0:  # a counted feature is real unless the largest noise hole reaches it
+        with np.errstate(over="ignore", invalid="ignore"):
+            real = np.exp(-np.exp(-(pers[significant] - mu_all) / beta_all))
+        q[significant] = np.maximum(q[significant], real)
     tail = noise_exceedance(pers[noise], pi_star=noise_threshold)
     below = np.sort(pers[noise])[::-1]
     mu, beta = noise_tail(below[1:])  # the tail without its top value, which may be the outlier

@@ -18,11 +18,12 @@
   candidate shapes are the level sets ``S_c = {smooth < c}`` (``c = (1 - b) lam_ring`` for the
   blocked fractions ``b`` of :data:`FIT_LEVELS`), and the one chosen is the one whose blurred
   indicator explains the smoothed score best: it minimises
-  ``sum (smooth - lam_hat (1 - G * 1_S))^2`` over the core's zone and ``2 sigma`` beyond, with ``G`` the map's blur (a
-  Gaussian of ``sqrt(sigma_eff^2 + sigma_smooth^2)``: the records' blur and the smoothing) and
-  ``lam_hat`` the free level fitted in closed form for each shape (least squares), the other
-  regions held at their half-height shapes. On those seeds this finds 86 % of the cells with
-  89 % precision, no bias (0.0 cm), and a mean IoU of 0.77.
+  ``sum (smooth - lam_hat (1 - G * 1_S))^2`` over the core and its zone (the cells it may
+  take), with ``G`` the map's blur (a Gaussian of ``sqrt(sigma_eff^2 + sigma_smooth^2)``: the
+  records' blur and the smoothing) and ``lam_hat`` the free level fitted in closed form for
+  each shape (least squares), the other regions held at their half-height shapes. (Judging the
+  fit over 2 sigma beyond the zone as well gave a mean IoU of 0.755 on the same obstacles.) On those seeds this finds 87 % of the cells with
+  88 % precision, 0.3 cm outside the edge on average, and a mean IoU of 0.77.
 - :func:`grow_to_edge` repeats the fit and the growth with ``lam_ring`` read on the ring of the
   grown region (a core deep inside its edge has its ring in the blur, so its first family of
   levels is too low). Grown regions never
@@ -196,9 +197,8 @@ def fit_thresholds(ids: np.ndarray, lam: np.ndarray, smooth: np.ndarray, *, sigm
     cores = ids != 0
     zone = ~cores & ~avoid & (dist <= reach_cells)
     half = cores | (zone & (smooth < np.concatenate([[-np.inf], 0.5 * lam])[near]))
-    # the fit is judged over the zone and the blur's width beyond it, so that it sees the edge
-    owned = np.where(cores | (~avoid & (dist <= reach_cells + 2.0 * sigma_cells)), near, 0)
-    pad = int(math.ceil(2.0 * sigma_cells)) + 1
+    owned = np.where(zone | cores, near, 0)
+    pad = int(math.ceil(4.0 * sigma_cells)) + 1
     for k, sl in enumerate(ndimage.find_objects(owned), start=1):
         if sl is None or not np.isfinite(out[k - 1]):
             continue
