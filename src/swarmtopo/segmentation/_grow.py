@@ -21,9 +21,10 @@
   ``sum (smooth - lam_hat (1 - G * 1_S))^2`` over the core and its zone (the cells it may
   take), with ``G`` the map's blur (a Gaussian of ``sqrt(sigma_eff^2 + sigma_smooth^2)``: the
   records' blur and the smoothing) and ``lam_hat`` the free level fitted in closed form for
-  each shape (least squares), the other regions held at their half-height shapes. (Judging the
-  fit over 2 sigma beyond the zone as well gave a mean IoU of 0.755 on the same obstacles.) On those seeds this finds 87 % of the cells with
-  88 % precision, 0.3 cm outside the edge on average, and a mean IoU of 0.77.
+  each shape (least squares), the other regions held at their half-height shapes. On those
+  seeds this finds 87 % of the cells with 88 % precision, 0.3 cm outside the edge on average,
+  and a mean IoU of 0.77 (judging the fit over ``2 sigma`` beyond the zone as well: 0.755;
+  holding the other regions at their grown shapes of the previous pass: 0.767).
 - :func:`grow_to_edge` repeats the fit and the growth with ``lam_ring`` read on the ring of the
   grown region (a core deep inside its edge has its ring in the blur, so its first family of
   levels is too low). Grown regions never
