@@ -37,6 +37,7 @@ import numpy as np
 from scipy.special import ndtr
 
 from .._validate import check_array, check_number
+from ..probability import scaled_probability
 from ..topology import feature_threshold
 
 __all__ = ["Detection", "centre_fraction", "detection_power"]
@@ -135,8 +136,8 @@ def detection_power(score: np.ndarray, explored_free: np.ndarray, *, scale: floa
     s = sc[mask]
     if s.size == 0:
         return Detection(0.0, float(width_m), g, 0)
-    free = np.minimum(-np.expm1(-Cf * np.minimum(1.0, s / scl)), delta_max)
-    centre = -np.expm1(-Cf * np.minimum(1.0, g * s / scl))
+    free = np.minimum(scaled_probability(s, scl, C=Cf), delta_max)
+    centre = scaled_probability(g * s, scl, C=Cf)
     arrow = centre < delta_min
     threshold = np.where(arrow, feature_threshold(ps, sp, arrow=True), feature_threshold(ps, sp, arrow=False))
     depth = free - np.maximum(centre, delta_min) - threshold

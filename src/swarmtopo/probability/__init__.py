@@ -60,7 +60,14 @@ score (every cell x every sample, Owen's T) lives with the tests, in
 from ._bvn import bivariate_normal_cdf
 from ._coverage import Coverage, coverage_map, median_step
 from ._kernels import MIN_MASS, P_CAP
-from ._map import ProbabilityMap, cell_probabilities, occupancy_score, probability_map, rescale_score
+from ._map import (
+    ProbabilityMap,
+    cell_probabilities,
+    occupancy_score,
+    probability_map,
+    rescale_score,
+    scaled_probability,
+)
 from ._params import ProbabilityParams
 from ._tiles import ScoreTiles, robot_score_tiles
 
@@ -82,5 +89,6 @@ __all__ = [
     "occupancy_score",
     "probability_map",
     "rescale_score",
+    "scaled_probability",
     "robot_score_tiles",
 ]

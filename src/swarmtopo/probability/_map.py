@@ -21,7 +21,7 @@ from ._kernels import _single_block, _support_boxes
 from ._params import ProbabilityParams, check_C, check_quantile, check_rescale, check_support
 from ._records import accumulate_score, prepare_records
 
-__all__ = ["ProbabilityMap", "cell_probabilities", "occupancy_score", "probability_map", "rescale_score"]
+__all__ = ["ProbabilityMap", "cell_probabilities", "occupancy_score", "probability_map", "rescale_score", "scaled_probability"]
 
 _BATCH = 2048  # samples per kernel call (progress granularity)
 
@@ -215,8 +215,22 @@ def rescale_score(
         scale = float(pos.max())
     else:
         scale = float(np.quantile(pos, qf))
-    sc = Cf * np.minimum(1.0, s / scale)
-    return -np.expm1(-sc), scale
+    return scaled_probability(s, scale, C=Cf), scale
+
+
+def scaled_probability(score: np.ndarray, scale: float, *, C: float) -> np.ndarray:
+    """``p_f = 1 - exp(-C min(1, s / scale))``: a score rescaled with a given `scale` (``> 0``).
+
+    This is :func:`rescale_score` once its scale is known, for scores that were not part of the
+    map it was read from (the detection power's model of an obstacle's centre, for one).
+
+    Examples
+    --------
+    >>> scaled_probability(np.array([0.0, 1.0, 4.0]), 2.0, C=float(np.log(10))).round(4).tolist()
+    [0.0, 0.6838, 0.9]
+    """
+    out: np.ndarray = -np.expm1(-C * np.minimum(1.0, np.asarray(score, dtype=np.float64) / scale))
+    return out
 
 
 def probability_map(
