@@ -6,8 +6,9 @@ runs after a warm-up (compiled kernels loaded).
 
 - paper build: the probability map (Eq. 2), its persistent homology and the threshold
   segmentation;
-- trust work: the per-robot-group score tiles, the coverage map, the barcode with cells and
-  the bootstrap over robot groups (``--bootstrap`` resamples, default 50);
+- trust work: the per-robot-group score tiles, the coverage map, the barcode with cells, the
+  bootstrap over robot groups (``--bootstrap`` resamples, default 50) and the hidden-obstacle
+  scan (on the free cells of the threshold segmentation);
 - the evidence build computes the tiles instead of the probability map (their sum is the score),
   so it costs the paper build minus the probability map plus the trust work.
 
@@ -22,7 +23,7 @@ import argparse
 
 from _timing import time_call  # beside this script
 
-from swarmtopo.confidence import ConfidenceParams, bootstrap_features
+from swarmtopo.confidence import ConfidenceParams, bootstrap_features, hidden_obstacles
 from swarmtopo.domain import domain_grid, load_domain
 from swarmtopo.probability import coverage_map, probability_map, rescale_score, robot_score_tiles
 from swarmtopo.segmentation import segment_obstacles
@@ -49,24 +50,28 @@ def main() -> None:
     t = {}
     t["probability map"], pmap = time_call(repeat=r, fn=lambda: probability_map(log.mean, log.cov, grid))
     t["persistent homology"], bc = time_call(repeat=r, fn=lambda: persistent_homology(pmap.p_free))
-    t["segmentation"], _ = time_call(repeat=r, fn=lambda: segment_obstacles(pmap.p_free, alpha=bc.alpha_opt))
+    t["segmentation"], seg = time_call(repeat=r, fn=lambda: segment_obstacles(pmap.p_free, alpha=bc.alpha_opt))
     t["score tiles"], tiles = time_call(repeat=r, fn=lambda: robot_score_tiles(log.mean, log.cov, log.robot, grid))
     score = tiles.total()
-    p, _ = rescale_score(score)
+    p, scale = rescale_score(score)
     t["coverage"], cov = time_call(repeat=r, fn=lambda: coverage_map(score, log.mean, log.cov, log.robot, log.t, grid))
     t["barcode with cells"], bcl = time_call(repeat=r, fn=lambda: persistent_homology(p, locations=True))
     t["bootstrap"], boot = time_call(repeat=r, fn=lambda: bootstrap_features(
         tiles, p, bcl, sigma_eff_cells=cov.sigma_eff_m / grid.resolution, params=params, n_threads=args.threads))
+    t["hidden-obstacle scan"], _ = time_call(repeat=r, fn=lambda: hidden_obstacles(
+        score, seg.state == 0, seg.state == 1, resolution=grid.resolution, sigma_eff_m=cov.sigma_eff_m,
+        width_m=params.smallest_obstacle_m, scale=float(scale), C=pmap.C, sigma_p=boot.sigma_p, pi_star=boot.pi_star,
+        confidence=params.confidence, risk=params.risk))
 
     paper = t["probability map"] + t["persistent homology"] + t["segmentation"]
-    trust = t["score tiles"] + t["coverage"] + t["barcode with cells"] + t["bootstrap"]
+    trust = t["score tiles"] + t["coverage"] + t["barcode with cells"] + t["bootstrap"] + t["hidden-obstacle scan"]
     evidence = paper - t["probability map"] + trust
     print(f"square-3, 50 robots x 160 s ({len(log)} records), {grid.shape[0]} x {grid.shape[1]} cells, "
           f"B = {args.bootstrap}, {args.threads} thread(s), best of {r}")
     for name, sec in t.items():
         print(f"  {name:<22s} {sec:8.3f} s")
     print(f"  {'paper build':<22s} {paper:8.3f} s  (probability map + persistent homology + segmentation)")
-    print(f"  {'trust work':<22s} {trust:8.3f} s  (tiles + coverage + barcode with cells + bootstrap)")
+    print(f"  {'trust work':<22s} {trust:8.3f} s  (tiles + coverage + barcode with cells + bootstrap + scan)")
     print(f"  {'evidence build':<22s} {evidence:8.3f} s  (the tiles replace the probability map)")
     print(f"  ratio evidence build / paper build: {evidence / paper:.2f}x   (paper build + trust work) / paper "
           f"build: {(paper + trust) / paper:.2f}x   (goal: <= 3x)")

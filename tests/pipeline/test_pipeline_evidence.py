@@ -119,17 +119,25 @@ def test_state_is_three_valued_and_consistent_with_the_obstacles(evidence):
     np.testing.assert_array_equal(state_map(maps), state)
     coverage = maps["coverage"]
     assert coverage.dtype == np.float64 and coverage.min() >= 0.0 and coverage.max() <= 1.0
-    area = sum(r["area_m2"] for r in summary["unknown_regions"])  # the unknown regions and the candidate holes
-    area += summary["confidence_model"]["candidate_holes_m2"]
+    area = sum(r["area_m2"] for r in summary["unknown_regions"])  # the unknown regions, the candidate holes
+    area += summary["confidence_model"]["candidate_holes_m2"]  # and the cells an uncounted obstacle may cover
+    area += summary["confidence_model"]["hidden_obstacle_m2"]
     assert area == pytest.approx(np.count_nonzero(state == 2) * RESOLUTION ** 2, rel=1e-9)
 
 
 def test_no_agvd_cell_outside_free_space(evidence, request):
-    _, _, maps = evidence
+    _, summary, maps = evidence
     if "small-swarm" in request.node.callspec.id:
         assert (maps["state"] == 2).any()  # the scene leaves unknown space, so the test can fail
     assert maps["agvd"].any()
     assert not np.any(maps["agvd"] & (maps["state"] != 0))
+    # every roadmap cell clears the blocked cells (and the frame outside the grid) by more than sigma_eff
+    from scipy import ndimage
+
+    blocked = np.pad(maps["state"] != 0, 1, constant_values=True)
+    dist = ndimage.distance_transform_edt(~blocked)[1:-1, 1:-1] * RESOLUTION
+    margin = summary["confidence_model"]["sigma_eff_m"]
+    assert margin > 0 and np.all(dist[maps["agvd"]] - RESOLUTION / 2 > margin)
 
 
 def test_every_map_array_is_written(evidence, paper):
@@ -206,7 +214,8 @@ def test_a_blurred_log_is_uncertain_and_names_the_blur():
     assert clean["confidence_model"]["blur_fwhm_m"] == pytest.approx(expected, rel=1e-9)
     assert expected < 0.3 and "blur" not in clean["reason"]
     blurred_log = type(log)(log.robot, log.t, log.mean, 16.0 * log.cov, log.true_pos, log.metadata)
-    blurred = build_map(blurred_log, domain, params).summary()
+    blurred_result = build_map(blurred_log, domain, params)
+    blurred = blurred_result.summary()
     assert blurred["confidence_model"]["blur_fwhm_m"] == pytest.approx(4 * expected, rel=1e-9) and 4 * expected > 0.3
     assert blurred["verdict"] == "uncertain" and "positional blur" in blurred["reason"]
     assert "less position uncertainty" in blurred["advice"]
@@ -215,6 +224,7 @@ def test_a_blurred_log_is_uncertain_and_names_the_blur():
 
     cm = clean["confidence_model"]
     pm = clean_result.probability
+    assert cm["hidden_obstacle_m2"] == 0.0  # nothing hidden here, so the free cells are those of the state map
     explored_free = (clean_result.state == 0) & (clean_result.coverage >= cm["level"])
     again = detection_power(pm.score, explored_free, scale=pm.scale, C=pm.C, sigma_eff_m=cm["sigma_eff_m"],
                             width_m=cm["smallest_obstacle_m"], sigma_p=cm["sigma_p"],
@@ -223,6 +233,17 @@ def test_a_blurred_log_is_uncertain_and_names_the_blur():
     assert cm["smallest_obstacle_detection"] >= 0.9 and "would be counted" not in clean["reason"]
     assert blurred["confidence_model"]["smallest_obstacle_detection"] < 0.5
     assert "would be counted with probability" in blurred["reason"]
+    # where such an obstacle could hide uncounted, the roadmap keeps out (and the reason says how much)
+    hidden = blurred["confidence_model"]["hidden_obstacle_m2"]
+    seg = blurred_result.segmentation
+    assert hidden > 0.0 and "could be hidden" in blurred["reason"]
+    assert hidden <= np.count_nonzero(seg.candidates) * RESOLUTION ** 2 + 1e-12
+    assert not np.any(blurred_result.agvd.mask & seg.candidates)
+    # a blur of 0.18 m leaves no roadmap cell whose clearance lower bound (distance - sigma_eff) is positive
+    assert blurred["confidence_model"]["sigma_eff_m"] > 0.17 and not blurred_result.agvd.mask.any()
+    unblocked = build_map(blurred_log, domain, BuildParams(
+        resolution=RESOLUTION, confidence=ConfidenceParams(n_bootstrap=8, roadmap_risk=1.0))).summary()
+    assert unblocked["confidence_model"]["hidden_obstacle_m2"] == 0.0 and "could be hidden" not in unblocked["reason"]
 
 
 def test_candidate_holes_are_the_uncounted_finite_holes_at_or_above_the_risk():

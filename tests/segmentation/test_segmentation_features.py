@@ -337,3 +337,26 @@ def test_a_small_disc_grows_past_its_half_height_contour_to_its_edge(radius, mon
     monkeypatch.setattr(grow_module, "FIT_LEVELS", (0.5,))  # the half-height rule alone
     half = iou(run(p, [hole((40, 40), birth=0.6, death=0.9)]).labels == 1, truth)
     assert half < fitted
+
+
+def test_with_candidates_blocks_only_free_cells_and_keeps_them_explored():
+    from swarmtopo.segmentation import Segmentation, with_candidates
+
+    rng = np.random.default_rng(3)
+    labels = np.zeros((20, 20), np.int32)
+    labels[5:9, 5:9] = 1
+    state = (labels != 0).astype(np.int8)
+    state[15:, 15:] = 2  # unexplored
+    state.setflags(write=False)
+    labels.setflags(write=False)
+    seg = Segmentation(labels, labels.copy(), 1, 0.5, state=state)
+    cells = rng.random((20, 20)) < 0.5
+    out = with_candidates(seg, cells)
+    free = state == 0
+    np.testing.assert_array_equal(out.state, np.where(cells & free, 2, state))
+    np.testing.assert_array_equal(out.candidates, cells & free)
+    np.testing.assert_array_equal(out.explored_state, state)  # the added cells are explored free space
+    np.testing.assert_array_equal(seg.state, state)  # the input is unchanged
+    assert out.labels is seg.labels and out.n_obstacles == 1 and not out.state.flags.writeable
+    with pytest.raises(ParameterError, match="cells"):
+        with_candidates(seg, np.zeros((3, 3), bool))

@@ -155,8 +155,20 @@ def test_plan_and_errors(app_client, log):
     client, service = app_client
     assert client.get("/v1/map").status_code == 503
     assert _post(client, records(log)).status_code == 200
-    service.wait_until_current()
-    r = client.get("/v1/plan?start=0.15,0.15&goal=1.85,1.85&k=2")
+    snap = service.wait_until_current()
+    # two roadmap cells far apart on one piece of roadmap (this thin log leaves the corners unknown, where
+    # `plan` refuses to start, and free space where an obstacle may hide cuts the roadmap)
+    from swarmtopo.grid import Grid
+
+    grid = Grid.from_dict(json.loads((snap.folder / "summary.json").read_text())["grid"])
+    from scipy import ndimage
+
+    lab, _ = ndimage.label(np.load(snap.folder / "maps.npz")["agvd"], structure=np.ones((3, 3)))
+    iy, ix = np.nonzero(lab == np.argmax(np.bincount(lab.ravel())[1:]) + 1)  # the largest piece of roadmap
+    a, b = int(np.argmin(ix + iy)), int(np.argmax(ix + iy))
+    start = f"{grid.x_centers[ix[a]]},{grid.y_centers[iy[a]]}"
+    goal = f"{grid.x_centers[ix[b]]},{grid.y_centers[iy[b]]}"
+    r = client.get(f"/v1/plan?start={start}&goal={goal}&k=2")
     assert r.status_code == 200, r.text
     doc = r.json()
     assert doc["paths"] and doc["paths"][0]["length"] > 0

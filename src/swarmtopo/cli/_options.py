@@ -196,7 +196,8 @@ def _add_confidence_options(p: argparse.ArgumentParser) -> None:
                         f"positional blur is wider (default {conf.smallest_obstacle_m}, the paper's smallest)")
     g.add_argument("--roadmap-risk", type=float, default=None, metavar="Q",
                    help="the roadmap keeps out of every uncounted hole that is an obstacle with probability Q or "
-                        "more (default 1 - the --confidence; 1 blocks none)")
+                        "more, and of the free space where an uncounted obstacle of --smallest-obstacle cannot be "
+                        "ruled out at risk Q (default 1 - the --confidence; 1 blocks none)")
 
 
 def build_params(args: argparse.Namespace) -> BuildParams:

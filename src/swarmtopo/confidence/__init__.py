@@ -21,7 +21,8 @@ Modules
 -------
 ``_params`` (:class:`ConfidenceParams`), ``_bootstrap`` (:func:`bootstrap_features`), ``_count``
 (:func:`count_distribution`), ``_resolution`` (:func:`detection_power`: would the smallest
-obstacle have been counted?), ``_verdict`` (:class:`ObstacleEvidence`, :class:`Verdict`,
+obstacle have been counted?), ``_hidden`` (:func:`hidden_obstacles`: where may an uncounted
+obstacle hide, so that the roadmap keeps out?), ``_verdict`` (:class:`ObstacleEvidence`, :class:`Verdict`,
 :func:`verdict`) and ``_evidence`` (from the segmentation's result to
 the verdict's inputs).
 """
@@ -29,8 +30,9 @@ the verdict's inputs).
 from ._bootstrap import Q_MIN, SIGMA_P_NONE, FeatureBootstrap, bootstrap_features, detection_probability
 from ._count import count_distribution
 from ._evidence import SegmentationLike, evidence_from_maps, evidence_from_segmentation
+from ._hidden import HiddenObstacles, dip_ratio, hidden_obstacles
 from ._params import ConfidenceParams
-from ._resolution import Detection, centre_fraction, detection_power
+from ._resolution import Detection, centre_fraction, counted_chance, detection_power
 from ._verdict import (
     DISTRIBUTION_MIN,
     FWHM_PER_SIGMA,
@@ -54,6 +56,7 @@ __all__ = [
     "ConfidenceParams",
     "Detection",
     "FeatureBootstrap",
+    "HiddenObstacles",
     "ObstacleEvidence",
     "RegionLike",
     "SegmentationLike",
@@ -62,10 +65,13 @@ __all__ = [
     "bootstrap_features",
     "centre_fraction",
     "count_distribution",
+    "counted_chance",
     "detection_power",
     "detection_probability",
+    "dip_ratio",
     "evidence_from_maps",
     "evidence_from_segmentation",
+    "hidden_obstacles",
     "verdict",
     "where",
 ]

@@ -36,8 +36,10 @@ class ConfidenceParams:
         In ``(0, 1]``: a hole that is not counted but is an obstacle with probability ``q`` at
         least this (the candidates of the count's distribution) is marked unknown, grown as an
         obstacle is, so that the roadmap and planned paths keep out of it. It is the chance of
-        meeting an obstacle that a route through such a hole may take. Default (None):
-        ``1 - confidence``, the doubt the verdict allows the count (0.1); 1 blocks none.
+        meeting an obstacle that a route through such a hole may take. It is also the risk of
+        the hidden-obstacle scan (:func:`~swarmtopo.confidence.hidden_obstacles`), which marks
+        unknown the free cells an uncounted obstacle of ``smallest_obstacle_m`` may cover. Default
+        (None): ``1 - confidence``, the doubt the verdict allows the count (0.1); 1 blocks none.
 
     Raises
     ------

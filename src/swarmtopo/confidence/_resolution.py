@@ -40,7 +40,7 @@ from .._validate import check_array, check_number
 from ..probability import scaled_probability
 from ..topology import feature_threshold
 
-__all__ = ["Detection", "centre_fraction", "detection_power"]
+__all__ = ["Detection", "centre_fraction", "counted_chance", "detection_power"]
 
 
 def centre_fraction(width_m: float, sigma_eff_m: float) -> float:
@@ -136,13 +136,40 @@ def detection_power(score: np.ndarray, explored_free: np.ndarray, *, scale: floa
     s = sc[mask]
     if s.size == 0:
         return Detection(0.0, float(width_m), g, 0)
-    free = np.minimum(scaled_probability(s, scl, C=Cf), delta_max)
-    centre = scaled_probability(g * s, scl, C=Cf)
-    arrow = centre < delta_min
-    threshold = np.where(arrow, feature_threshold(ps, sp, arrow=True), feature_threshold(ps, sp, arrow=False))
-    depth = free - np.maximum(centre, delta_min) - threshold
-    if sp == 0.0:
-        chance = (depth > 0.0).astype(np.float64)
-    else:
-        chance = ndtr(depth / (math.sqrt(2.0) * sp))
+    chance = counted_chance(s, g, scale=scl, C=Cf, sigma_p=sp, pi_star=ps, delta_min=delta_min,
+                            delta_max=delta_max)
     return Detection(float(np.mean(chance)), float(width_m), g, int(s.size))
+
+
+def counted_chance(free_score: np.ndarray, g: float, *, scale: float, C: float, sigma_p: float, pi_star: float,
+                   delta_min: float = 0.1, delta_max: float = 0.9) -> np.ndarray:
+    """Per cell, the probability that a disc obstacle whose surroundings have score `free_score`
+    and whose centre keeps the fraction `g` of it would be counted (the model of the module).
+
+    Parameters
+    ----------
+    free_score : numpy.ndarray
+        Float64 array (any shape) of non-negative free-level scores.
+    g : float
+        :func:`centre_fraction` of the obstacle under the map's blur, in ``[0, 1]``.
+    scale, C, sigma_p, pi_star, delta_min, delta_max
+        As :func:`detection_power` (already checked there).
+
+    Returns
+    -------
+    numpy.ndarray
+        Float64, the shape of `free_score`, in ``[0, 1]``:
+        ``Phi((min(p(s), delta_max) - max(p(g s), delta_min) - threshold) / (sqrt(2) sigma_p))``
+        (a step at 0 when ``sigma_p == 0``).
+    """
+    free = np.minimum(scaled_probability(free_score, scale, C=C), delta_max)
+    centre = scaled_probability(g * free_score, scale, C=C)
+    arrow = centre < delta_min
+    threshold = np.where(arrow, feature_threshold(pi_star, sigma_p, arrow=True),
+                         feature_threshold(pi_star, sigma_p, arrow=False))
+    depth = free - np.maximum(centre, delta_min) - threshold
+    if sigma_p == 0.0:
+        out: np.ndarray = (depth > 0.0).astype(np.float64)
+    else:
+        out = ndtr(depth / (math.sqrt(2.0) * sigma_p))
+    return out

@@ -70,10 +70,10 @@ kinds), ``_wave`` (the Euclidean wave driver), ``_literal`` (Algorithm 1 as prin
 """
 
 from .._digital import betti_numbers
-from ._agvd import AGVD, wave_propagation
+from ._agvd import AGVD, keep_clear, wave_propagation
 from ._params import GvdParams
 from ._reference import gvd_error, reference_gvd
 from ._sites import WALL_NAMES, blocked_sites, wall_edge_labels
 
-__all__ = ["AGVD", "GvdParams", "WALL_NAMES", "betti_numbers", "blocked_sites", "gvd_error", "reference_gvd",
-           "wall_edge_labels", "wave_propagation"]
+__all__ = ["AGVD", "GvdParams", "WALL_NAMES", "betti_numbers", "blocked_sites", "gvd_error", "keep_clear",
+           "reference_gvd", "wall_edge_labels", "wave_propagation"]

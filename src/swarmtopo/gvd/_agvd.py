@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -28,7 +30,7 @@ from ._sites import (
 from ._verify import verify
 from ._wave import wave_euclid
 
-__all__ = ["AGVD", "wave_propagation"]
+__all__ = ["AGVD", "keep_clear", "wave_propagation"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -186,6 +188,46 @@ def wave_propagation(obstacles: np.ndarray, boundary: np.ndarray, grid: Grid, *,
 
 
 _Wave = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def keep_clear(agvd: AGVD, margin_m: float) -> AGVD:
+    """`agvd` without the cells whose clearance lower bound is not positive.
+
+    A cell keeps a clearance of about ``distance - h / 2`` from its nearest site (the distance
+    runs between cell centres, the site cell's edge lies half a cell nearer). When the sites'
+    edges are only known to within `margin_m` (the positional uncertainty ``sigma_eff`` of an
+    evidence build), the clearance is only known to be at least ``distance - h / 2 - margin_m``,
+    and a cell where that is not positive may lie in an obstacle the blur made smaller: it is
+    dropped, so every roadmap cell left has a positive lower bound.
+
+    Parameters
+    ----------
+    agvd : AGVD
+    margin_m : float
+        Metres, ``>= 0``; 0 keeps every cell.
+
+    Returns
+    -------
+    AGVD
+        The same AGVD with ``mask`` restricted (a new object; labels and distances unchanged).
+
+    Examples
+    --------
+    >>> from swarmtopo.grid import Grid
+    >>> obst = np.zeros((9, 9), np.int32); obst[4, 4] = 1
+    >>> a = wave_propagation(obst, obst.copy(), Grid(0.1, (0.0, 0.0), (9, 9)))
+    >>> kept = keep_clear(a, 0.12)
+    >>> bool(kept.mask.sum() < a.mask.sum()), bool(np.all(kept.distance[kept.mask] - 0.05 > 0.12))
+    (True, True)
+    """
+    m = float(margin_m)
+    if not (m >= 0.0 and math.isfinite(m)):
+        raise ParameterError(f"margin_m: expected a non-negative number of metres, got {margin_m!r}")
+    if m == 0.0:
+        return agvd
+    mask = agvd.mask & (agvd.distance - 0.5 * agvd.grid.resolution > m)
+    mask.setflags(write=False)
+    return dataclasses.replace(agvd, mask=mask)
 
 
 def _euclidean(kind: np.ndarray, site: np.ndarray, n_o: int, h: float,

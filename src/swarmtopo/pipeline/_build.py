@@ -13,15 +13,16 @@ import numpy as np
 from ..domain import Domain, OccupancyGrid, domain_grid, rasterize
 from ..domain._clean import clean_occupancy
 from ..grid import Grid
-from ..gvd import wave_propagation
+from ..gvd import keep_clear, wave_propagation
 from ..gvd._params import default_min_obstacle_area
 from ..logs import RobotLog
 from ..probability import ScoreTiles
-from ..segmentation import segment_obstacles, segment_occupancy
+from ..segmentation import segment_obstacles, segment_occupancy, with_candidates
 from ..topology import persistent_homology
 from ._evidence import (
     evidence_assessment,
     evidence_bootstrap,
+    evidence_hidden,
     evidence_probability,
     evidence_segmentation,
     evidence_topology,
@@ -164,7 +165,8 @@ def _paper_build(log: RobotLog, domain: Domain, grid: Grid, params: BuildParams,
 def _evidence_build(log: RobotLog, domain: Domain, grid: Grid, params: BuildParams, stages: _Stages,
                     extra: dict[str, Any], tiles: ScoreTiles | None) -> MapResult:
     """The evidence build: tiles, coverage, located barcode, bootstrap, three-state segmentation,
-    verdict, and the AGVD that keeps out of unknown space."""
+    hidden-obstacle scan, verdict, and the AGVD that keeps out of unknown space and whose every
+    cell keeps a positive clearance lower bound (:func:`~swarmtopo.gvd.keep_clear` by ``sigma_eff``)."""
     with stages.stage("probability map", "probability_map"):
         if tiles is None:
             tiles, pmap = evidence_probability(log, grid, params)
@@ -178,10 +180,13 @@ def _evidence_build(log: RobotLog, domain: Domain, grid: Grid, params: BuildPara
         boot = evidence_bootstrap(tiles, pmap, barcode, cov, params)
     with stages.stage("segmentation", "segmentation"):
         seg = evidence_segmentation(pmap, boot, cov, params)
-        assessment = evidence_assessment(boot, seg, cov, pmap, params, duration_s=log_duration(log))
+        hidden = evidence_hidden(pmap, boot, seg, cov, params)
+        assessment = evidence_assessment(boot, seg, cov, pmap, params, duration_s=log_duration(log), hidden=hidden)
+        if hidden is not None:
+            seg = with_candidates(seg, hidden.cells)
     with stages.stage("wave propagation", "wave_propagation"):
-        agvd = wave_propagation(seg.labels, seg.boundary, grid, method=params.gvd.method, unknown=seg.unknown,
-                                roadmap=params.gvd.roadmap)
+        agvd = keep_clear(wave_propagation(seg.labels, seg.boundary, grid, method=params.gvd.method,
+                                           unknown=seg.unknown, roadmap=params.gvd.roadmap), cov.sigma_eff_m)
     return MapResult(grid, pmap.p_free, seg, agvd, barcode, pmap, params, stages.timings, "log", domain, extra,
                      coverage=cov.coverage, state=seg.state, assessment=assessment,
                      clearance_margin_m=cov.sigma_eff_m)

@@ -13,6 +13,8 @@ Each phase is a plain function of explicit data, so that each can be tested alon
 4. :func:`evidence_segmentation`: the explored significant features grown to their edges, the
    walls, and the unknown cells (three-state map), among them the candidate holes that were not
    counted (:func:`candidate_holes`), so that the roadmap keeps out of them;
+   :func:`evidence_hidden`: the free cells where an obstacle of the smallest width may hide
+   uncounted, added to those candidates (:func:`~swarmtopo.segmentation.with_candidates`);
 5. :func:`evidence_assessment`: the count's distribution and confidence, the verdict, and each
    obstacle's confidence;
 6. the AGVD with the unknown cells blocked (in :mod:`._build`).
@@ -33,9 +35,11 @@ import numpy as np
 from ..confidence import (
     FWHM_PER_SIGMA,
     FeatureBootstrap,
+    HiddenObstacles,
     bootstrap_features,
     detection_power,
     evidence_from_segmentation,
+    hidden_obstacles,
     verdict,
 )
 from ..grid import Grid
@@ -54,8 +58,9 @@ from ..topology import Barcode, persistent_homology
 from ._params import BuildParams
 from ._result import Assessment, ObstacleReport, obstacle_reports
 
-__all__ = ["NOT_ASSESSED", "candidate_holes", "evidence_assessment", "evidence_bootstrap", "evidence_probability", "evidence_segmentation",
-           "evidence_topology", "log_duration", "map_coverage", "not_assessed", "paper_probability", "tiles_probability"]
+__all__ = ["NOT_ASSESSED", "candidate_holes", "evidence_assessment", "evidence_bootstrap", "evidence_hidden",
+           "evidence_probability", "evidence_segmentation", "evidence_topology", "log_duration", "map_coverage",
+           "not_assessed", "paper_probability", "tiles_probability"]
 
 #: The reason given by builds without a confidence model.
 NOT_ASSESSED = {
@@ -144,6 +149,20 @@ def evidence_segmentation(pmap: ProbabilityMap, boot: FeatureBootstrap, coverage
                             candidates=candidate_holes(boot, topo.delta_max, params.confidence.risk))
 
 
+def evidence_hidden(pmap: ProbabilityMap, boot: FeatureBootstrap, seg: Segmentation, coverage: Coverage,
+                    params: BuildParams) -> HiddenObstacles | None:
+    """Phase 4b: :func:`~swarmtopo.confidence.hidden_obstacles` over the free cells of `seg`
+    (``state`` 0), with the map's noise and count threshold and the roadmap's risk; None when the
+    score is all zero (``pmap.scale == 0``: there is nothing to test against)."""
+    if pmap.scale <= 0:
+        return None
+    cp, topo = params.confidence, params.topology
+    return hidden_obstacles(pmap.score, seg.state == 0, seg.state == 1, resolution=pmap.grid.resolution,
+                            sigma_eff_m=coverage.sigma_eff_m, width_m=cp.smallest_obstacle_m, scale=pmap.scale,
+                            C=pmap.C, sigma_p=boot.sigma_p, pi_star=boot.pi_star, confidence=cp.confidence,
+                            risk=cp.risk, delta_min=topo.delta_min, delta_max=topo.delta_max)
+
+
 def log_duration(log: RobotLog) -> float | None:
     """The log's duration in seconds: the simulated ``duration`` of its metadata, else the time
     its records span; None when neither is positive."""
@@ -155,7 +174,8 @@ def log_duration(log: RobotLog) -> float | None:
 
 
 def evidence_assessment(boot: FeatureBootstrap, seg: Segmentation, coverage: Coverage, pmap: ProbabilityMap,
-                        params: BuildParams, *, duration_s: float | None) -> Assessment:
+                        params: BuildParams, *, duration_s: float | None,
+                        hidden: HiddenObstacles | None = None) -> Assessment:
     """Phase 5: the count's distribution and confidence, the verdict, and each obstacle's confidence.
 
     Each obstacle takes the ``q`` of its own feature (``Segmentation.feature_index``); the other
@@ -164,6 +184,8 @@ def evidence_assessment(boot: FeatureBootstrap, seg: Segmentation, coverage: Cov
     covered region needs, from `duration_s` (:func:`log_duration`). The verdict also asks whether
     an obstacle of ``smallest_obstacle_m`` would have been counted
     (:func:`~swarmtopo.confidence.detection_power` over the free cells covered at ``level``).
+    `hidden` (:func:`evidence_hidden`, made from `seg` before its cells are added to the
+    candidates) is reported under ``hidden_obstacle_*`` and, when it marks cells, in the reason.
     """
     grid = pmap.grid
     cp, topo = params.confidence, params.topology
@@ -191,8 +213,17 @@ def evidence_assessment(boot: FeatureBootstrap, seg: Segmentation, coverage: Cov
         "n_candidates": len(boot.candidates()),
         "roadmap_risk": params.confidence.risk,
         "candidate_holes_m2": float(np.count_nonzero(seg.candidates)) * grid.resolution ** 2,
+        "hidden_obstacle_m2": 0.0 if hidden is None else hidden.area_m2(grid.resolution),
+        "hidden_obstacle_ratio": None if hidden is None else hidden.rho,
+        "hidden_obstacle_threshold": None if hidden is None or hidden.tested == 0 else hidden.threshold,
     }
-    return Assessment(v.distribution, v.confidence, v.verdict, v.reason, v.advice, obstacles,
+    reason = v.reason
+    if hidden is not None and hidden.centres:
+        free_m2 = float(np.count_nonzero(seg.state == 0)) * grid.resolution ** 2
+        reason += (f"; the roadmap keeps out of {model['hidden_obstacle_m2']:.3g} m^2 "
+                   f"({100.0 * model['hidden_obstacle_m2'] / free_m2:.0f} % of the free space), where an obstacle of "
+                   f"{cp.smallest_obstacle_m:g} m could be hidden without being counted")
+    return Assessment(v.distribution, v.confidence, v.verdict, reason, v.advice, obstacles,
                       tuple(u.to_dict() for u in seg.unknown_regions), model)
 
 

@@ -262,9 +262,12 @@ def _state_figure(state: np.ndarray, grid: Grid, summary: Mapping[str, Any]) -> 
     obstacles = [o for o in summary.get("obstacles") or [] if "label" in o and "centroid" in o]
     plot.plot_state(state, grid, ax, obstacles=obstacles)
     n_unknown = int(np.count_nonzero(state == STATE_UNKNOWN))
-    holes = (summary.get("confidence_model") or {}).get("candidate_holes_m2")
-    held = (f", of which {holes:.3g} m^2 are holes not counted that may still be obstacles"
-            if isinstance(holes, (int, float)) and holes > 0 else "")
+    model = summary.get("confidence_model") or {}
+    parts = [f"{v:.3g} m^2 {what}" for v, what in (
+        (model.get("candidate_holes_m2"), "are holes not counted that may still be obstacles"),
+        (model.get("hidden_obstacle_m2"), "are free space where an obstacle too blurred to count could hide"))
+        if isinstance(v, (int, float)) and v > 0]
+    held = ", of which " + " and ".join(parts) if parts else ""
     return ReportFigure("state", "Free, obstacle and unknown space",
                         f"The three-state map: free (white), obstacle (blue), unknown (orange, {n_unknown} cells"
                         f"{held}: the roadmap never enters them). Each obstacle is marked with its label and "

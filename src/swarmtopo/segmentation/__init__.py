@@ -35,7 +35,8 @@ encloses, each grown to the half-maximum edge of the blurred score; low-probabil
 attached to the boundary are walls when explored; what the data does not constrain is
 ``unknown`` (``state == 2``), never an obstacle; so are the candidate holes that were not
 counted but may be obstacles (``Segmentation.candidates``), which stay explored for the count
-(``Segmentation.explored_state``). See :func:`segment_features`.
+(``Segmentation.explored_state``). See :func:`segment_features`. :func:`with_candidates` adds
+cells to them (the build's hidden-obstacle scan, :func:`~swarmtopo.confidence.hidden_obstacles`).
 
 ``state`` is 0 free, 1 obstacle or wall (exactly ``labels != 0``), 2 unknown
 (:data:`FREE`, :data:`OBSTACLE`, :data:`UNKNOWN`).
@@ -49,8 +50,8 @@ segmentations), ``_cores`` (feature and wall cores), ``_grow`` (explored test, g
 
 from ._cores import FeatureLike
 from ._features import segment_features
-from ._model import FREE, OBSTACLE, UNKNOWN, WALL, Segmentation, UnknownRegion
+from ._model import FREE, OBSTACLE, UNKNOWN, WALL, Segmentation, UnknownRegion, with_candidates
 from ._threshold import obstacle_boundary, segment_obstacles, segment_occupancy
 
 __all__ = ["FREE", "OBSTACLE", "UNKNOWN", "WALL", "FeatureLike", "Segmentation", "UnknownRegion", "obstacle_boundary",
-           "segment_features", "segment_obstacles", "segment_occupancy"]
+           "segment_features", "segment_obstacles", "segment_occupancy", "with_candidates"]

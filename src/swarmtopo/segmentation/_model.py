@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -10,7 +11,7 @@ import numpy as np
 from .._digital import BORDER
 from ..errors import ParameterError
 
-__all__ = ["FREE", "OBSTACLE", "UNKNOWN", "WALL", "Segmentation", "UnknownRegion"]
+__all__ = ["FREE", "OBSTACLE", "UNKNOWN", "WALL", "Segmentation", "UnknownRegion", "with_candidates"]
 
 #: Label of low-probability cells attached to the grid boundary.
 WALL = BORDER
@@ -87,10 +88,12 @@ class Segmentation:
         The obstacles before growth (same labels, a subset of their cells); None for threshold
         segmentations. Read-only.
     candidates : ndarray, shape (ny, nx), bool
-        The explored candidate holes that were not counted but may be obstacles
-        (``segment_features(..., candidates=...)``): unknown in ``state``, so that the roadmap
-        keeps out of them, but not in ``unknown_regions`` or ``unknown_labels`` (the count's
-        distribution carries their doubt). Default all False. Read-only.
+        The explored cells where an obstacle that was not counted may be: the candidate holes
+        (``segment_features(..., candidates=...)``) and the cells :func:`with_candidates` adds
+        (the hidden-obstacle scan of :func:`~swarmtopo.confidence.hidden_obstacles`). Unknown in
+        ``state``, so that the roadmap keeps out of them, but not in ``unknown_regions`` or
+        ``unknown_labels`` (the count's distribution and the verdict's detection power carry
+        their doubt). Default all False. Read-only.
     """
 
     labels: np.ndarray
@@ -153,3 +156,36 @@ class Segmentation:
     def _check_id(self, i: int) -> None:
         if not (i == WALL or 1 <= i <= self.n_obstacles):
             raise ParameterError(f"obstacle id must be -1 or in 1..{self.n_obstacles}, got {i!r}")
+
+
+def with_candidates(segmentation: Segmentation, cells: np.ndarray) -> Segmentation:
+    """`segmentation` with its free `cells` made candidates: unknown in ``state`` (the roadmap
+    keeps out of them), free again in ``explored_state``; obstacles, walls and unknown cells stay.
+
+    Parameters
+    ----------
+    segmentation : Segmentation
+    cells : (ny, nx) ndarray of bool
+
+    Returns
+    -------
+    Segmentation
+        A new segmentation (the input is not changed); labels, boundaries and unknown regions
+        are the same.
+
+    Examples
+    --------
+    >>> labels = np.zeros((3, 4), np.int32); labels[1, 1] = 1
+    >>> seg = Segmentation(labels, labels.copy(), 1, 0.5)
+    >>> out = with_candidates(seg, np.ones((3, 4), bool))
+    >>> out.state.tolist()[1], out.explored_state.tolist()[1]
+    ([2, 1, 2, 2], [0, 1, 0, 0])
+    """
+    add = np.asarray(cells)
+    if add.shape != segmentation.shape or add.dtype != np.bool_:
+        raise ParameterError(f"cells: expected a {segmentation.shape} bool array, got shape {add.shape} and "
+                             f"dtype {add.dtype}")
+    add = add & (segmentation.state == FREE)
+    state = np.where(add, np.int8(UNKNOWN), segmentation.state).astype(np.int8)
+    return dataclasses.replace(segmentation, state=_read_only(state),
+                               candidates=_read_only(segmentation.candidates | add))

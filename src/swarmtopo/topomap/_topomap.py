@@ -145,15 +145,20 @@ class TopoMap:
 
     @classmethod
     def from_result(cls, result: MapResult, *, prune: bool = True, min_length: float = 0.0,
-                    clearance_margin_m: float = 0.0) -> TopoMap:
+                    clearance_margin_m: float | None = None) -> TopoMap:
         """The roadmap of a :class:`~swarmtopo.pipeline.MapResult` (see :meth:`from_arrays`).
 
         The segmentation's ``state`` is used, so unknown cells are blocked, and the build's
         ``robot_radius`` (``result.params.gvd.robot_radius``) drops the edges too narrow for it.
+        `clearance_margin_m` defaults to the build's own (``result.clearance_margin_m``: ``sigma_eff``
+        for an evidence build, whose AGVD keeps only cells clear of it, 0 otherwise), so the
+        reported clearances are lower bounds and the corner spurs, whose tips then clear the walls
+        by about half a cell beyond the margin, are still recognised and pruned.
         """
+        margin = result.clearance_margin_m if clearance_margin_m is None else clearance_margin_m
         return cls.from_arrays(result.agvd.mask, result.segmentation.labels, result.grid, p_free=result.p_free,
                                prune=prune, min_length=min_length, state=result.segmentation.state,
-                               clearance_margin_m=clearance_margin_m, robot_radius=result.params.gvd.robot_radius)
+                               clearance_margin_m=margin, robot_radius=result.params.gvd.robot_radius)
 
     @classmethod
     def load(cls, out_dir: str | Path) -> TopoMap:
@@ -299,12 +304,12 @@ class TopoMap:
         return write_graph_files(self.graph, out_dir, obstacles=obstacle_polygons(self.obstacles, self.grid))
 
 
-def write_topomap(result: MapResult, out_dir: str | Path, *, clearance_margin_m: float = 0.0) -> list[Path]:
+def write_topomap(result: MapResult, out_dir: str | Path, *, clearance_margin_m: float | None = None) -> list[Path]:
     """Build the pruned roadmap of a pipeline result and write its three graph files.
 
     Called by :func:`swarmtopo.pipeline.write_outputs`; writes ``topomap.graphml``,
     ``topomap.json`` and ``topomap.geojson`` into `out_dir` and returns their paths. Unknown
-    cells of the segmentation are blocked; `clearance_margin_m` (``sigma_eff`` for a trust
-    build, default 0) makes the reported clearances lower bounds.
+    cells of the segmentation are blocked; `clearance_margin_m` (default the build's own,
+    ``sigma_eff`` for a trust build) makes the reported clearances lower bounds.
     """
     return TopoMap.from_result(result, clearance_margin_m=clearance_margin_m).write(out_dir)
