@@ -17,7 +17,8 @@ Each phase is a plain function of explicit data, so that each can be tested alon
    uncounted, added to those candidates (:func:`~swarmtopo.segmentation.with_candidates`);
 5. :func:`evidence_assessment`: the count's distribution and confidence, the verdict, and each
    obstacle's confidence;
-6. the AGVD with the unknown cells blocked (in :mod:`._build`).
+6. the AGVD with the unknown cells blocked, keeping only the cells whose clearance lower bound
+   is positive (:func:`~swarmtopo.gvd.keep_clear` by ``sigma_eff``; in :mod:`._build`).
 
 ``score="paper"``: :func:`paper_probability` (Eq. 2 over all records), then the barcode, the
 threshold segmentation at ``alpha_opt`` and the AGVD exactly as the paper builds them;
