@@ -198,7 +198,9 @@ def keep_clear(agvd: AGVD, margin_m: float) -> AGVD:
     edges are only known to within `margin_m` (the positional uncertainty ``sigma_eff`` of an
     evidence build), the clearance is only known to be at least ``distance - h / 2 - margin_m``,
     and a cell where that is not positive may lie in an obstacle the blur made smaller: it is
-    dropped, so every roadmap cell left has a positive lower bound.
+    dropped, so every roadmap cell left has a positive lower bound. (For ``method="literal"``
+    the distance is a 4-neighbour path length, never below the Euclidean one, so the rule keeps
+    a little more there.)
 
     Parameters
     ----------
