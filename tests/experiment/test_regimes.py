@@ -129,17 +129,19 @@ def test_bad_sweep_fields_name_the_field(change, pattern):
 # --------------------------------------------------------------------------- the report's groups
 
 
-def _row(robots, correct, verdict, *, paper=False, iou=0.9, cells=0, points=0, error=""):
+def _row(robots, correct, verdict, *, paper=False, iou=0.9, cells=0, points=0, error="", planned=1.0):
     row = dict.fromkeys(RUN_COLUMNS)
     row.update(robots=robots, count_correct=correct, verdict=verdict, paper_like=paper, mean_iou=iou,
-               agvd_cells_in_obstacles=cells, planning_points_in_obstacles=points, error=error)
+               agvd_cells_in_obstacles=cells, planning_points_in_obstacles=points, error=error,
+               planning_success=planned)
     return row
 
 
 def test_regime_groups_count_rate_and_interval_per_group():
     rows = ([_row(50, True, "confident", paper=True, iou=0.8)] * 6 + [_row(50, False, "confident", paper=True)]
-            + [_row(4, False, "uncertain", iou=0.1, cells=5, points=2)] * 3
-            + [_row(4, True, "uncertain", iou=0.6), _row(4, False, "", error="TopologyError: x", iou=math.nan)])
+            + [_row(4, False, "uncertain", iou=0.1, cells=5, points=2, planned=0.2)] * 3
+            + [_row(4, True, "uncertain", iou=0.6, planned=0.5),
+               _row(4, False, "", error="TopologyError: x", iou=math.nan, planned=math.nan)])
     g = {x["group"]: x for x in regime_groups(rows)}
     assert list(g) == ["all runs", "paper-like coverage", "below paper-like coverage", "4 robots", "50 robots"]
     a = g["all runs"]
@@ -152,9 +154,13 @@ def test_regime_groups_count_rate_and_interval_per_group():
     p = g["paper-like coverage"]
     assert (p["runs"], p["correct"], p["confident_wrong"]) == (7, 6, 1)
     assert g["4 robots"]["runs"] == 5 and g["4 robots"]["confident"] == 0
+    # the failed run has no planning figure: the mean is over the other four
+    assert g["4 robots"]["planning_success"] == pytest.approx((3 * 0.2 + 0.5) / 4) and g["4 robots"]["planning_runs"] == 4
+    assert a["planning_success"] == pytest.approx((7 * 1.0 + 3 * 0.2 + 0.5) / 11)
     table = regime_table(list(g.values()))
     assert "| 12 (1 error) | all runs | 0.583 [" in table and "(7/12)" in table
     assert "| 7 | paper-like coverage |" in table and "15 (3)" in table
+    assert table.splitlines()[0].endswith("| pairs planned |") and "| 0.28 |" in table  # 4 robots: 1.1 / 4
 
 
 def test_paper_like_coverage_is_the_papers_robot_metres_per_square_metre():

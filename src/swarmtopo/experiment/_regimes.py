@@ -127,6 +127,10 @@ def _group(name: str, rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         amounts = [_number(r.get(col)) for r in rows]
         g[key] = int(sum(v for v in amounts if math.isfinite(v)))
         g[f"runs_with_{key}"] = sum(1 for v in amounts if math.isfinite(v) and v > 0)
+    planned = [_number(r.get("planning_success")) for r in rows]
+    planned = [v for v in planned if math.isfinite(v)]
+    g["planning_success"] = sum(planned) / len(planned) if planned else math.nan
+    g["planning_runs"] = len(planned)
     return g
 
 
@@ -136,8 +140,10 @@ def regime_groups(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
     Each group (keys :data:`REGIME_GROUP_KEYS`) has, for ``correct`` (the number of obstacles
     is right), ``confident_wrong`` (verdict ``confident`` and the number wrong), ``uncertain``
     and ``confident``, the count, the rate and its Wilson 95 % interval; the mean IoU over the
-    runs whose number of obstacles is right; and the totals of roadmap (AGVD) cells and of
-    planned-path points in true obstacles, with the number of runs that have any. A run that
+    runs whose number of obstacles is right; the totals of roadmap (AGVD) cells and of
+    planned-path points in true obstacles, with the number of runs that have any; and
+    ``planning_success``, the mean over the runs with a figure (``planning_runs``) of the fraction
+    of random start/goal pairs that planned (what keeping out of doubtful space costs). A run that
     failed with an error counts in ``runs`` and as wrong, neither confident nor uncertain.
 
     Examples

@@ -72,7 +72,9 @@ _REGIME_LEGEND = (
     "of the mean IoU of the true obstacles with their best-matching segmented obstacle; *roadmap cells "
     "in obstacles*: AGVD cells inside true obstacles, summed over the runs (runs with any in "
     "parentheses); *path points in obstacles*: points of the planned paths (waypoints and every half "
-    "cell along them) inside true obstacles, summed (runs with any). *Coverage*: robots x duration x "
+    "cell along them) inside true obstacles, summed (runs with any); *pairs planned*: the mean over the "
+    "runs of the fraction of random start/goal pairs in true free space that planned on the roadmap (it "
+    "refuses a start or goal in unknown space). *Coverage*: robots x duration x "
     f"speed per m^2 of free area; paper-like: at least {PAPER_LIKE_COVERAGE:g} robot-m/m^2 (50 robots "
     "x 160 s x 0.2 m/s per 4 m^2). A run that failed with an error counts as wrong.")
 
@@ -88,7 +90,7 @@ def _rate_cell(g: Mapping[str, Any], key: str) -> str:
 def regime_table(groups: Sequence[Mapping[str, Any]]) -> str:
     """The Markdown table of the regime report (the groups of :func:`regime_groups`)."""
     head = ["runs", "group", "N_O correct", "confident & wrong", "uncertain", "confident", "mean IoU (N_O correct)",
-            "roadmap cells in obstacles", "path points in obstacles"]
+            "roadmap cells in obstacles", "path points in obstacles", "pairs planned"]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
     for g in groups:
         err = f" ({g['errors']} error{'s' if g['errors'] != 1 else ''})" if g["errors"] else ""
@@ -96,7 +98,8 @@ def regime_table(groups: Sequence[Mapping[str, Any]]) -> str:
             _rate_cell(g, k) for k in ("correct", "confident_wrong", "uncertain", "confident")] + [
             f"{_md(g['mean_iou_correct'])} ({g['iou_runs']})" if g["iou_runs"] else "–",
             f"{g['roadmap_cells_in_obstacles']} ({g['runs_with_roadmap_cells_in_obstacles']})",
-            f"{g['path_points_in_obstacles']} ({g['runs_with_path_points_in_obstacles']})"]
+            f"{g['path_points_in_obstacles']} ({g['runs_with_path_points_in_obstacles']})",
+            _md(g["planning_success"], ".2f") if g["planning_runs"] else "–"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
