@@ -30,12 +30,14 @@ LN10 = math.log(10.0)
 def test_dip_ratio_is_the_ratio_a_numerically_blurred_disc_leaves(radius, outer, sigma):
     n = int(outer + 6 * sigma) + 2
     yy, xx = np.mgrid[-n:n + 1, -n:n + 1]
-    # supersampled disc (5 x 5 per cell) so that the blurred indicator is the continuous one
-    fine = np.hypot(*np.mgrid[-n:n + 1:0.2, -n:n + 1:0.2][::-1]) <= radius
-    blurred = 1.0 - ndimage.gaussian_filter(fine.astype(float), 5 * sigma, mode="constant")[2::5, 2::5]
+    # supersampled disc (5 x 5 per cell) so that the blurred indicator is the continuous one; every
+    # fifth fine point, from the first, is a cell centre (-n, -n + 1, ...)
+    fine = np.hypot(*np.mgrid[-n:n + 0.5:0.2, -n:n + 0.5:0.2]) <= radius
+    blurred = 1.0 - ndimage.gaussian_filter(fine.astype(float), 5 * sigma, mode="constant")[::5, ::5]
+    assert blurred.shape == yy.shape
     r = np.hypot(yy, xx)
     expected = blurred[r <= radius].mean() / blurred[(r > radius) & (r <= outer)].mean()
-    assert dip_ratio(radius, outer, sigma) == pytest.approx(expected, abs=0.01)
+    assert dip_ratio(radius, outer, sigma) == pytest.approx(expected, abs=0.002)
 
 
 def test_dip_ratio_approaches_the_continuous_radial_integral_for_large_discs():

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage, signal
-from scipy.special import ndtri
+from scipy.special import ndtr, ndtri
 from scipy.stats import ncx2
 
 from .._validate import check_array, check_number
@@ -53,7 +53,7 @@ from ._resolution import centre_fraction, counted_chance
 __all__ = ["HiddenObstacles", "dip_ratio", "disc_kernels", "hidden_obstacles"]
 
 #: The percentile of ``ratio`` one standard deviation below the median of a normal spread.
-ONE_SIGMA_PERCENTILE = 100.0 * 0.15865525393145707
+ONE_SIGMA_PERCENTILE = 100.0 * float(ndtr(-1.0))
 
 
 @dataclass(frozen=True)
@@ -202,8 +202,9 @@ def hidden_obstacles(score: np.ndarray, free: np.ndarray, blocked: np.ndarray, *
     disc, ring = disc_kernels(R, Ra)
     none = np.zeros(sc.shape, dtype=bool)
     none.setflags(write=False)
+    nothing = HiddenObstacles(none, 0, 0, rho, 0.0, -math.inf, w)
     if rk >= 1.0 or not fr.any():
-        return HiddenObstacles(none, 0, 0, rho, 0.0, -math.inf, w)
+        return nothing
     freef = fr.astype(np.float64)
     s_in = np.maximum(signal.fftconvolve(sc, disc, mode="same"), 0.0) / disc.sum()
     ring_free = signal.fftconvolve(freef, ring, mode="same")
@@ -211,7 +212,7 @@ def hidden_obstacles(score: np.ndarray, free: np.ndarray, blocked: np.ndarray, *
     clear = ndimage.distance_transform_edt(np.pad(~occ, 1, constant_values=False))[1:-1, 1:-1] > R
     tested = fr & clear & (ring_free >= 0.5 * ring.sum()) & (s_a > 0.0)
     if not tested.any():
-        return HiddenObstacles(none, 0, 0, rho, 0.0, -math.inf, w)
+        return nothing
     ratio = s_in[tested] / s_a[tested]
     median, low = np.percentile(ratio, [50.0, ONE_SIGMA_PERCENTILE])
     tau = float(max(median - low, 0.0))
