@@ -51,7 +51,8 @@ def _cell_index(offset: np.ndarray, resolution: float) -> np.ndarray:
     ratio = offset / resolution
     nearest = np.round(ratio)
     on_edge = np.abs(ratio - nearest) <= _TOL * np.maximum(1.0, np.abs(ratio))
-    return np.where(on_edge, nearest, np.floor(ratio)).astype(np.int64)
+    out: np.ndarray = np.where(on_edge, nearest, np.floor(ratio)).astype(np.int64)
+    return out
 
 
 @dataclass(frozen=True)

@@ -89,7 +89,8 @@ class Circle:
 
     def contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Exact closed membership test of points (not a polygonal approximation)."""
-        return (x - self.cx) ** 2 + (y - self.cy) ** 2 <= self.radius**2
+        inside: np.ndarray = (x - self.cx) ** 2 + (y - self.cy) ** 2 <= self.radius**2
+        return inside
 
     def hits(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Exact test of segments ``a[i] -> b[i]`` against the closed disc (distance to centre)."""

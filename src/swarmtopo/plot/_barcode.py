@@ -49,7 +49,7 @@ def plot_barcode(bars: Sequence[Mapping[str, Any]], ax: Axes | None = None, *, d
         colour = "C0" if dim == 0 else "C3"
         rows = np.arange(start, start + len(group))
         ends = [delta_max if b["death"] is None else b["death"] for b in group]
-        segments = [[(b["birth"], r), (e, r)] for b, r, e in zip(group, rows, ends)]
+        segments = [[(float(b["birth"]), float(r)), (float(e), float(r))] for b, r, e in zip(group, rows, ends)]
         ax.add_collection(LineCollection(segments, colors=colour, linewidths=2 if len(group) < 200 else 1))
         for b, r in zip(group, rows):
             if b["death"] is None:

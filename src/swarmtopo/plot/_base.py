@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -75,9 +75,8 @@ def new_axes(ax: Axes | None = None, *, figsize: tuple[float, float] = (6, 6)) -
     """Return `ax`, or the Axes of a new figure."""
     if ax is not None:
         return ax
-    new: Axes
     _, new = pyplot().subplots(figsize=figsize, constrained_layout=True)
-    return new
+    return cast("Axes", new)
 
 
 def figure_format(path: str | Path) -> str:

@@ -60,7 +60,8 @@ def cell_values(p_free: np.ndarray) -> np.ndarray:
     ndarray, shape (ny, nx), float64
         ``1.0 - p_free``, in [0, 1].
     """
-    return 1.0 - _validate_p_free(p_free)
+    out: np.ndarray = 1.0 - _validate_p_free(p_free)
+    return out
 
 
 def filtration_values(p_free: np.ndarray, *, delta_min: float = TopologyParams.delta_min,
