@@ -16,6 +16,15 @@ A request ``start -> goal`` is served in four steps.
    roadmap cell (multi-source Dijkstra from the roadmap). Roadmap cells are the vertices of the
    usable edges' polylines (edges whose minimum clearance exceeds `min_clearance`) and the
    nodes. The connector is ``[start, centre of its cell, ..., roadmap cell]``.
+
+   On a map with a positional-uncertainty margin ``m > 0`` (an evidence build's ``sigma_eff``,
+   the graph's ``clearance_margin_m``) a mapped edge may lie up to about ``m`` short of the true
+   one, so the connectors, like the roadmap, keep their cell centres more than ``m`` from every
+   blocked cell (`safe`). A start or goal inside the margin first takes a lead-in
+   (:func:`~swarmtopo.topomap._roadmap.lead_in`): steepest clearance ascent, each cell clearer
+   than the last, until a cell outside the margin; it is refused if the ascent stalls first.
+   Ends joined only through the margin (a gap narrower than ``2 m``) are refused like ends in
+   different parts of the free space.
 3. **Graph search.** The edge containing the attachment vertex is split there (a node when the
    vertex is a node). Edge costs are ``length + W * ∫ ds / c`` (``W = clearance_weight`` in
    metres; ``W = 0`` is the plain length). One path: Dijkstra. ``k`` paths: Yen's k shortest
@@ -45,7 +54,7 @@ from ..errors import ParameterError, PlanningError
 from ._clearance import ClearanceField, cell_indices, polyline_length
 from ._edit import edge_polyline
 from ._homotopy import Rays, signature
-from ._roadmap import FreeSpace, Item, Polyline, Roadmap, connector, reattach
+from ._roadmap import FreeSpace, Item, Polyline, Roadmap, connector, lead_in, reattach, splice_lead
 
 __all__ = ["Attachment", "FreeSpace", "PlanResult", "PlannedPath", "Roadmap", "attach_ends", "check_options",
            "enumerate_classes", "plan_paths", "search_graph", "subdivide"]
@@ -173,7 +182,7 @@ def _split(h: nx.MultiGraph, attach: dict[str, Item], field: ClearanceField, w: 
 def plan_paths(field: ClearanceField, free: FreeSpace, roadmap: Roadmap, rays: Rays,
                start: Any, goal: Any, *, k: int = 1, clearance_weight: float = 0.0, connect: Connect = "retract",
                max_candidates: int | None = None, unknown: np.ndarray | None = None,
-               robot_radius: float = 0.0) -> PlanResult:
+               robot_radius: float = 0.0, safe: FreeSpace | None = None, margin: float = 0.0) -> PlanResult:
     """Plan up to `k` paths in distinct homotopy classes (see the module docstring).
 
     Parameters
@@ -197,6 +206,11 @@ def plan_paths(field: ClearanceField, free: FreeSpace, roadmap: Roadmap, rays: R
     unknown : (ny, nx) ndarray of bool, optional
         The unknown cells (blocked in `field` and `free`): a start or goal there is refused
         with a message saying so.
+    safe : FreeSpace, optional
+        The grid moves the connectors may use, through the cells whose centre clears the blocked
+        cells by more than `margin` (default `free`: no margin); `roadmap` is built on it.
+    margin : float, optional
+        The positional-uncertainty margin `safe` keeps, metres (default 0; for the messages).
 
     Returns
     -------
@@ -211,7 +225,8 @@ def plan_paths(field: ClearanceField, free: FreeSpace, roadmap: Roadmap, rays: R
         Bad `k`, `clearance_weight`, `connect` or `max_candidates`.
     """
     w, cap = check_options(k, clearance_weight, connect, max_candidates)
-    att = attach_ends(field, free, roadmap, start, goal, connect, unknown=unknown, robot_radius=robot_radius)
+    att = attach_ends(field, free, roadmap, start, goal, connect, unknown=unknown, robot_radius=robot_radius,
+                      safe=safe, margin=margin)
     h, ns, ng = search_graph(roadmap, att, field, w)
     conn_cost = sum((polyline_length(np.asarray(c)) + w * field.integrals(c)[1] for c in (att.conn_s, att.conn_g)), 0.0)
     try:
@@ -267,28 +282,45 @@ class Attachment:
 
 
 def attach_ends(field: ClearanceField, free: FreeSpace, roadmap: Roadmap, start: Any, goal: Any,
-                connect: str, *, unknown: np.ndarray | None = None, robot_radius: float = 0.0) -> Attachment:
-    """Phases 1-2: check both points and join them to one roadmap component, or PlanningError."""
+                connect: str, *, unknown: np.ndarray | None = None, robot_radius: float = 0.0,
+                safe: FreeSpace | None = None, margin: float = 0.0) -> Attachment:
+    """Phases 1-2: check both points and join them to one roadmap component, or PlanningError.
+
+    With `safe` (the moves outside the positional-uncertainty `margin`) each end takes its
+    lead-in out of the margin over the moves of `free`, and the connectors use `safe` only.
+    """
     s = _check_point("start", start, field, unknown)
     g = _check_point("goal", goal, field, unknown)
     cs, cg = _cell_of(s, field), _cell_of(g, field)
+    clr = field.centres().ravel()
     if robot_radius > 0:
         for name, c, p in (("start", cs, s), ("goal", cg, g)):
-            clearance = float(field.centres().ravel()[c])
-            if clearance < robot_radius:
-                raise PlanningError(f"{name} ({p[0]:g}, {p[1]:g}): its cell is {clearance:.3g} m from the nearest "
+            if clr[c] < robot_radius:
+                raise PlanningError(f"{name} ({p[0]:g}, {p[1]:g}): its cell is {clr[c]:.3g} m from the nearest "
                                     f"obstacle, closer than the robot radius {robot_radius:g} m")
-    if free.component[cs] != free.component[cg]:
+    space = free if safe is None else safe
+    leads = {"start": [cs], "goal": [cg]}
+    if safe is not None:
+        for name, c, p in (("start", cs, s), ("goal", cg, g)):
+            lead = lead_in(c, free, safe.free.ravel(), clr)
+            if lead is None:
+                raise PlanningError(f"{name} ({p[0]:g}, {p[1]:g}): its cell is {clr[c]:.3g} m from the nearest "
+                                    f"obstacle, within the map's positional uncertainty ({margin:.3g} m), and "
+                                    "climbing away from the obstacles does not leave that margin")
+            leads[name] = lead
+    es, eg = leads["start"][-1], leads["goal"][-1]
+    if space.component[es] != space.component[eg]:
+        within = "" if safe is None else f" more than {margin:.3g} m (the map's positional uncertainty) from the obstacles"
         raise PlanningError(f"goal ({g[0]:g}, {g[1]:g}) is unreachable from start ({s[0]:g}, {s[1]:g}): they lie in "
-                            "different connected parts of the free space")
-    for name, c, p in (("start", cs, s), ("goal", cg, g)):
+                            f"different connected parts of the free space{within}")
+    for name, c, p in (("start", es, s), ("goal", eg, g)):
         if not np.isfinite(roadmap.dist[c]):
             raise PlanningError(f"{name} ({p[0]:g}, {p[1]:g}): no roadmap cell can be reached from it")
-    clr = field.centres().ravel()
-    conn_s, item_s = connector(s, cs, free, roadmap, clr, connect)
-    conn_g, item_g = connector(g, cg, free, roadmap, clr, connect)
+    conn_s, item_s = connector(s, es, space, roadmap, clr, connect)
+    conn_g, item_g = connector(g, eg, space, roadmap, clr, connect)
     if roadmap.component_of(item_s) != roadmap.component_of(item_g):
-        conn_s, conn_g, item_s, item_g = reattach(s, g, cs, cg, conn_s, conn_g, item_s, item_g, free, roadmap, clr)
+        conn_s, conn_g, item_s, item_g = reattach(s, g, es, eg, conn_s, conn_g, item_s, item_g, space, roadmap, clr)
+    conn_s, conn_g = (splice_lead(c, leads[n], field.grid) for c, n in ((conn_s, "start"), (conn_g, "goal")))
     return Attachment(s, g, conn_s, conn_g, item_s, item_g)
 
 

@@ -3,7 +3,8 @@
 See :mod:`swarmtopo.topomap._plan` for the planning request as a whole: :class:`FreeSpace` holds
 the grid moves (8-connected, no corner cutting) and their components, :class:`Roadmap` the
 usable edges, their attachment cells and the distance field from them, and :func:`connector`
-the path from a start or goal to the roadmap (``"retract"`` or ``"shortest"``).
+the path from a start or goal to the roadmap (``"retract"`` or ``"shortest"``), after the
+:func:`lead_in` that takes it out of the positional-uncertainty margin of a map that has one.
 """
 
 from __future__ import annotations
@@ -19,7 +20,8 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 from ..errors import PlanningError
 from ..grid import Grid
 
-__all__ = ["FreeSpace", "Item", "Point", "Polyline", "Roadmap", "connector", "follow", "reattach", "retract"]
+__all__ = ["FreeSpace", "Item", "Point", "Polyline", "Roadmap", "connector", "follow", "lead_in", "reattach",
+           "retract", "splice_lead"]
 
 #: A roadmap item: ``("node", n)`` or ``("edge", (u, v, key), i)`` (vertex ``i`` of the polyline).
 Item = tuple[Any, ...]
@@ -164,6 +166,58 @@ def retract(cell: int, free: FreeSpace, roadmap: Roadmap, clearance: np.ndarray)
         cur = int(better[np.argmax(clearance[better])])
         path.append(cur)
     return path
+
+
+def lead_in(cell: int, free: FreeSpace, safe: np.ndarray, clearance: np.ndarray) -> list[int] | None:
+    """Steepest clearance ascent from `cell` over the moves of `free` until a `safe` cell.
+
+    Parameters
+    ----------
+    cell : int
+        Flat index of the start (or goal) cell.
+    free : FreeSpace
+        The moves the ascent may take (every free cell, the margin's too).
+    safe : (ny * nx,) ndarray of bool
+        The cells the connectors may use (flat): those whose centre clears the obstacles by more
+        than the map's positional-uncertainty margin.
+    clearance : (ny * nx,) ndarray of float64
+        Clearance of every cell centre, metres (flat).
+
+    Returns
+    -------
+    list of int or None
+        The cells from `cell` to the first safe one (``[cell]`` when `cell` is safe), each
+        clearer than the one before; None when the ascent stalls first (no neighbour is clearer).
+
+    Examples
+    --------
+    >>> occ = np.zeros((1, 5), dtype=bool); occ[0, 0] = True
+    >>> from swarmtopo.grid import Grid
+    >>> free = FreeSpace(occ, Grid(1.0, (0.0, 0.0), (1, 5)))
+    >>> clr = np.array([0.0, 0.5, 1.5, 2.5, 3.5])
+    >>> lead_in(1, free, clr > 2.0, clr)
+    [1, 2, 3]
+    >>> lead_in(1, free, clr > 9.0, clr) is None
+    True
+    """
+    path = [cell]
+    cur = cell
+    while not safe[cur]:
+        nb = free.moves(cur)
+        better = nb[clearance[nb] > clearance[cur]]
+        if better.size == 0:
+            return None
+        cur = int(better[np.argmax(clearance[better])])
+        path.append(cur)
+    return path
+
+
+def splice_lead(conn: Polyline, lead: list[int], grid: Grid) -> Polyline:
+    """The connector `conn` (``[point, centre of lead[-1], ...]``) with the lead-in's cell centres
+    put between its point and its first cell."""
+    nx_ = grid.nx
+    centres = [[float(grid.x_centers[c % nx_]), float(grid.y_centers[c // nx_])] for c in lead[:-1]]
+    return conn[:1] + centres + conn[1:]
 
 
 def connector(point: Point, cell: int, free: FreeSpace, roadmap: Roadmap, clearance: np.ndarray,

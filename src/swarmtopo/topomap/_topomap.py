@@ -96,6 +96,7 @@ class TopoMap:
         self.state = st
         self._field: ClearanceField | None = None
         self._free: FreeSpace | None = None
+        self._safe: FreeSpace | None = None
         self._rays: Rays | None = None
         self._roadmaps: dict[float, Roadmap] = {}
 
@@ -228,6 +229,12 @@ class TopoMap:
         """The robot radius the roadmap was restricted to (graph attribute ``robot_radius``; 0 if none)."""
         return float(self.graph.graph.get("robot_radius", 0.0))
 
+    @property
+    def margin(self) -> float:
+        """The positional-uncertainty margin the connectors keep, metres: the graph's
+        ``clearance_margin_m`` (an evidence build's ``sigma_eff``; 0 if none)."""
+        return float(self.graph.graph.get("clearance_margin_m", 0.0))
+
     def _free_space(self) -> FreeSpace:
         """Grid moves for planning: through free cells whose centre has at least the robot radius."""
         if self._free is None:
@@ -237,10 +244,19 @@ class TopoMap:
             self._free = FreeSpace(blocked, self.grid)
         return self._free
 
+    def _safe_space(self) -> FreeSpace:
+        """Grid moves for the connectors: through the free cells whose centre clears the blocked
+        cells by more than :attr:`margin` (the free space itself when there is no margin)."""
+        if self._safe is None:
+            free = self._free_space()
+            self._safe = free if self.margin <= 0 else FreeSpace(
+                ~free.free | (self.clearance.centres() <= self.margin), self.grid)
+        return self._safe
+
     def _roadmap(self, min_clearance: float) -> Roadmap:
         key = float(min_clearance)
         if key not in self._roadmaps:
-            self._roadmaps[key] = Roadmap(self.graph, self._free_space(), min_clearance=key)
+            self._roadmaps[key] = Roadmap(self.graph, self._safe_space(), min_clearance=key)
         return self._roadmaps[key]
 
     # ------------------------------------------------------------------ planning
@@ -278,7 +294,8 @@ class TopoMap:
         PlanningError
             Non-finite coordinates, a start or goal outside the map, in unknown space (the
             message says so), inside an obstacle or, on a roadmap restricted to a robot radius
-            (:attr:`robot_radius`), closer than that to one, or a goal unreachable from the start.
+            (:attr:`robot_radius`), closer than that to one, within the :attr:`margin` with no way
+            out of it, or a goal unreachable from the start (through the cells clear of the margin).
         ParameterError
             Bad `k`, `clearance_weight`, `connect`, `min_clearance` or `max_candidates`.
 
@@ -287,15 +304,21 @@ class TopoMap:
         See :mod:`swarmtopo.topomap._plan` for the algorithm. With a robot radius ``r > 0``
         the connectors from the start and the goal move only through cells whose centre has a
         clearance of at least ``r``, and the roadmap has only edges of clearance at least ``r``.
+        With a positional-uncertainty :attr:`margin` ``m > 0`` (an evidence build's) the
+        connectors keep their cell centres more than ``m`` from the blocked cells, as the
+        roadmap does, after a lead-in out of the margin from an end that lies within it (a
+        steepest clearance ascent; the end is refused when the ascent stalls first).
         """
         mc = float(min_clearance)
         if not (mc >= 0 and np.isfinite(mc)):
             raise ParameterError(f"min_clearance: expected a non-negative number of metres, got {min_clearance!r}")
         roadmap = self._roadmap(mc)
         unknown = self.unknown
+        safe = self._safe_space()
         return plan_paths(self.clearance, self._free_space(), roadmap, self.rays, start, goal, k=k,
                           clearance_weight=clearance_weight, connect=connect, max_candidates=max_candidates,
-                          unknown=unknown if unknown.any() else None, robot_radius=self.robot_radius)
+                          unknown=unknown if unknown.any() else None, robot_radius=self.robot_radius,
+                          safe=None if safe is self._free_space() else safe, margin=self.margin)
 
     # ------------------------------------------------------------------ output
 
