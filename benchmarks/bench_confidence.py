@@ -62,6 +62,11 @@ def main() -> None:
         score, seg.state == 0, seg.state == 1, resolution=grid.resolution, sigma_eff_m=cov.sigma_eff_m,
         width_m=params.smallest_obstacle_m, scale=float(scale), C=pmap.C, sigma_p=boot.sigma_p, pi_star=boot.pi_star,
         confidence=params.confidence, risk=params.risk))
+    # opt-in (--thinnest-obstacle): the same scan with bars half the width thick, at 8 orientations
+    bars, _ = time_call(repeat=r, fn=lambda: hidden_obstacles(
+        score, seg.state == 0, seg.state == 1, resolution=grid.resolution, sigma_eff_m=cov.sigma_eff_m,
+        width_m=params.smallest_obstacle_m, scale=float(scale), C=pmap.C, sigma_p=boot.sigma_p, pi_star=boot.pi_star,
+        confidence=params.confidence, risk=params.risk, thickness_m=0.5 * params.smallest_obstacle_m))
 
     paper = t["probability map"] + t["persistent homology"] + t["segmentation"]
     trust = t["score tiles"] + t["coverage"] + t["barcode with cells"] + t["bootstrap"] + t["hidden-obstacle scan"]
@@ -75,6 +80,8 @@ def main() -> None:
     print(f"  {'evidence build':<22s} {evidence:8.3f} s  (the tiles replace the probability map)")
     print(f"  ratio evidence build / paper build: {evidence / paper:.2f}x   (paper build + trust work) / paper "
           f"build: {(paper + trust) / paper:.2f}x   (goal: <= 3x)")
+    print(f"  with the thin-obstacle scan (--thinnest-obstacle {0.5 * params.smallest_obstacle_m:g}): scan {bars:.3f} s, "
+          f"(paper build + trust work) / paper build: {(paper + trust - t['hidden-obstacle scan'] + bars) / paper:.2f}x")
     print(f"  sigma_p = {boot.sigma_p:.4f}, pi* = {boot.pi_star:.3f}, {len(boot.features)} H1 features, "
           f"{sum(f.significant for f in boot.features)} significant")
 

@@ -182,8 +182,9 @@ def test_flat_parameters_round_trip_and_name_the_flat_key():
     assert (p.score, p.confidence.n_bootstrap, p.confidence.confidence, p.confidence.level, p.confidence.seed) == (
         "paper", 7, 0.8, 0.95, 3)
     assert BuildParams.from_flat(p.flat()) == p
-    assert list(BuildParams().flat())[-7:] == ["score", "n_bootstrap", "confidence", "confidence_level",
-                                               "bootstrap_seed", "smallest_obstacle", "roadmap_risk"]
+    assert list(BuildParams().flat())[-8:] == ["score", "n_bootstrap", "confidence", "confidence_level",
+                                               "bootstrap_seed", "smallest_obstacle", "roadmap_risk",
+                                               "thinnest_obstacle"]
     with pytest.raises(ParameterError, match=r"^score: expected one of 'evidence', 'paper'"):
         BuildParams.from_flat({"score": "bayes"})
     with pytest.raises(ParameterError, match=r"^confidence_level: expected a number in \(0, 1\)"):
@@ -263,3 +264,21 @@ def test_candidate_holes_are_the_uncounted_finite_holes_at_or_above_the_risk():
     assert candidate_holes(boot, 0.9, 0.001) == (1, 2, 4)
     assert candidate_holes(boot, 0.9, 0.5) == (4,)
     assert candidate_holes(boot, 0.9, 1.0) == ()  # 1 blocks none, not even q = 1
+
+
+def test_the_thin_obstacle_scan_only_adds_unknown_cells_and_says_so(scene, evidence):
+    domain, log = scene
+    result, summary, _ = evidence
+    thin = build_map(log, domain, BuildParams(resolution=RESOLUTION, confidence=ConfidenceParams(
+        n_bootstrap=8, thinnest_obstacle_m=0.1)))
+    model, base = thin.summary()["confidence_model"], summary["confidence_model"]
+    assert base["thinnest_obstacle_m"] is None and base["hidden_bar_ratio"] is None
+    assert model["thinnest_obstacle_m"] == 0.1
+    # a bar leaves a shallower dip than a disc of the smallest width (0.3 m here)
+    assert base["hidden_obstacle_ratio"] < model["hidden_bar_ratio"] < 1.0
+    st, st0 = thin.segmentation.state, result.segmentation.state
+    assert np.array_equal(st == 1, st0 == 1)  # the obstacles are the same
+    assert np.all((st == 2) >= (st0 == 2))  # the bars add unknown cells, and take none away
+    assert model["hidden_obstacle_m2"] >= base["hidden_obstacle_m2"]
+    assert thin.summary()["n_obstacles"] == summary["n_obstacles"]
+    assert not np.any(thin.agvd.mask & (st != 0))

@@ -198,6 +198,10 @@ def _add_confidence_options(p: argparse.ArgumentParser) -> None:
                    help="the roadmap keeps out of every uncounted hole that is an obstacle with probability Q or "
                         "more, and of the free space where an uncounted obstacle of --smallest-obstacle cannot be "
                         "ruled out at risk Q (default 1 - the --confidence; 1 blocks none)")
+    g.add_argument("--thinnest-obstacle", type=float, default=None, metavar="M",
+                   help="thickness of the thinnest obstacle the roadmap must keep out of, metres: the "
+                        "hidden-obstacle scan also tests bars M thick and --smallest-obstacle long (default: "
+                        "discs of --smallest-obstacle only)")
 
 
 def build_params(args: argparse.Namespace) -> BuildParams:
@@ -216,7 +220,8 @@ def build_params(args: argparse.Namespace) -> BuildParams:
                       min_obstacle_area=args.min_obstacle_area),
         score=args.score,
         confidence=ConfidenceParams(n_bootstrap=args.bootstrap, confidence=args.confidence,
-                                    smallest_obstacle_m=args.smallest_obstacle, roadmap_risk=args.roadmap_risk),
+                                    smallest_obstacle_m=args.smallest_obstacle, roadmap_risk=args.roadmap_risk,
+                                    thinnest_obstacle_m=args.thinnest_obstacle),
     )
 
 

@@ -35,6 +35,17 @@ Only centres whose disc stays clear of the map's obstacles and walls (``state`` 
 with at least half their annulus free: an obstacle touching a segmented one would be part of
 it, and its edge is the growth's business. Nothing in the test is fitted: ``rho`` follows from
 the blur, ``tau`` from the data, ``z`` from the risk and the gate from the detection model.
+
+**Thin obstacles.** A disc is the most compact obstacle of width ``w``, not the hardest to see:
+a bar ``t < w`` thick leaves a shallower dip, and a disc of width ``w`` laid over it takes in free
+space on both sides (a missed L arm or sliver 0.1 m thick is what the roadmap still crossed on the
+regime experiment's seeds 9000-9199). With a thickness ``t`` the same test is also made for a bar
+``t`` thick and ``w`` long at :data:`BAR_ORIENTATIONS` orientations (:func:`bar_kernels`): the
+inside is the bar, the flanks are the strips ``t / 2 < |u| <= t / 2 + F`` along its length, and
+under a Gaussian blur the score at ``(u, v)`` in the bar's frame is ``1 - [Phi((t/2 - u)/sigma) -
+Phi((-t/2 - u)/sigma)] [Phi((w/2 - v)/sigma) - Phi((-w/2 - v)/sigma)]`` (:func:`bar_ratio`), the
+centre keeping ``g = 1 - (1 - 2 Phi(-t / 2 sigma)) (1 - 2 Phi(-w / 2 sigma))``. Each orientation
+reads its own spread; a bar that neither test clears marks the free cells it covers.
 """
 
 from __future__ import annotations
@@ -43,17 +54,21 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage, signal
+from scipy import signal
 from scipy.special import ndtr, ndtri
 from scipy.stats import ncx2
 
 from .._validate import check_array, check_number
 from ._resolution import centre_fraction, counted_chance
 
-__all__ = ["HiddenObstacles", "dip_ratio", "disc_kernels", "hidden_obstacles"]
+__all__ = ["BAR_ORIENTATIONS", "HiddenObstacles", "bar_fraction", "bar_kernels", "bar_ratio", "dip_ratio",
+           "disc_kernels", "hidden_obstacles"]
 
 #: The percentile of ``ratio`` one standard deviation below the median of a normal spread.
 ONE_SIGMA_PERCENTILE = 100.0 * float(ndtr(-1.0))
+#: Orientations of the bar test, evenly spaced over 180 degrees (22.5 degrees apart: a bar twice
+#: as long as it is thick, turned by half a step, keeps 90 % of its cells in the tested bar).
+BAR_ORIENTATIONS = 8
 
 
 @dataclass(frozen=True)
@@ -77,6 +92,12 @@ class HiddenObstacles:
         ``rho + z tau``: a tested centre below it whose obstacle would not be counted is marked.
     width_m : float
         The obstacle's width, metres.
+    thickness_m : float or None
+        The bar's thickness, metres (None: the disc alone was tested).
+    bar_rho : float
+        :func:`bar_ratio` (NaN without a bar).
+    bar_centres : int
+        Number of (centre, orientation) pairs whose bar neither test cleared.
     """
 
     cells: np.ndarray
@@ -86,6 +107,9 @@ class HiddenObstacles:
     tau: float
     threshold: float
     width_m: float
+    thickness_m: float | None = None
+    bar_rho: float = math.nan
+    bar_centres: int = 0
 
     def area_m2(self, resolution: float) -> float:
         """Area of :attr:`cells` in m^2 on a grid of `resolution` metres."""
@@ -138,10 +162,123 @@ def dip_ratio(radius_cells: float, outer_cells: float, sigma_cells: float) -> fl
     return 0.0 if outside <= 0.0 else float((f * disc).sum() / disc.sum()) / outside
 
 
+def _bar_frame(length_cells: float, outer_cells: float, angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """Offsets ``(u, v)`` of the cell centres of a square kernel in the frame of a bar turned by
+    `angle` radians (``u`` across the bar, ``v`` along it), big enough for the bar and its flanks."""
+    n = int(math.ceil(math.hypot(0.5 * length_cells, outer_cells)))
+    yy, xx = np.mgrid[-n:n + 1, -n:n + 1].astype(np.float64)
+    c, s = math.cos(angle), math.sin(angle)
+    return -s * xx + c * yy, c * xx + s * yy
+
+
+def bar_kernels(thickness_cells: float, length_cells: float, flank_cells: float, angle: float
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """The bar ``|u| <= t / 2, |v| <= L / 2`` and its flanks ``t / 2 < |u| <= t / 2 + F, |v| <= L / 2``
+    as float64 0/1 kernels of one shape, for a bar turned by `angle` radians (distances between
+    cell centres, in cells; ``u`` across the bar, ``v`` along it).
+
+    Examples
+    --------
+    >>> bar, flank = bar_kernels(2.0, 4.0, 1.0, 0.0)  # rows -1..1 and the rows +-2, 5 long
+    >>> int(bar.sum()), int(flank.sum())
+    (15, 10)
+    """
+    t = check_number(thickness_cells, "thickness_cells", low=0.0, low_open=True)
+    length = check_number(length_cells, "length_cells", low=0.0, low_open=True)
+    f = check_number(flank_cells, "flank_cells", low=0.0, low_open=True)
+    u, v = _bar_frame(length, 0.5 * t + f, angle)
+    along = np.abs(v) <= 0.5 * length
+    inside = along & (np.abs(u) <= 0.5 * t)
+    flank = along & (np.abs(u) > 0.5 * t) & (np.abs(u) <= 0.5 * t + f)
+    return inside.astype(np.float64), flank.astype(np.float64)
+
+
+def _bar_score(u: np.ndarray, v: np.ndarray, t: float, length: float, sigma: float) -> np.ndarray:
+    """The blurred free density around a bar ``t`` thick and `length` long, at ``(u, v)``."""
+    if sigma == 0.0:
+        return np.where((np.abs(u) <= 0.5 * t) & (np.abs(v) <= 0.5 * length), 0.0, 1.0)
+    across = ndtr((0.5 * t - u) / sigma) - ndtr((-0.5 * t - u) / sigma)
+    along = ndtr((0.5 * length - v) / sigma) - ndtr((-0.5 * length - v) / sigma)
+    out: np.ndarray = 1.0 - across * along
+    return out
+
+
+def bar_fraction(thickness_m: float, length_m: float, sigma_eff_m: float) -> float:
+    """Fraction ``g`` of the free density left at the centre of a bar obstacle `thickness_m` thick
+    and `length_m` long under a Gaussian blur of standard deviation `sigma_eff_m`:
+    ``1 - (1 - 2 Phi(-t / 2 sigma)) (1 - 2 Phi(-L / 2 sigma))``.
+
+    Examples
+    --------
+    >>> bar_fraction(0.1, 0.2, 0.0)
+    0.0
+    >>> round(bar_fraction(0.1, 1e9, 0.05), 4)  # an endless bar: 2 Phi(-1)
+    0.3173
+    """
+    t = check_number(thickness_m, "thickness_m", low=0.0, low_open=True)
+    length = check_number(length_m, "length_m", low=0.0, low_open=True)
+    s = check_number(sigma_eff_m, "sigma_eff_m", low=0.0)
+    return float(_bar_score(np.zeros(1), np.zeros(1), t, length, s)[0])
+
+
+def bar_ratio(thickness_cells: float, length_cells: float, flank_cells: float, sigma_cells: float,
+              angle: float = 0.0) -> float:
+    """The mean score over a bar obstacle divided by its mean over the bar's flanks
+    (:func:`bar_kernels`), for a free density uniform outside the bar blurred by a Gaussian of
+    standard deviation `sigma_cells` (all in cells).
+
+    Examples
+    --------
+    >>> bar_ratio(10.0, 20.0, 4.0, 0.0)
+    0.0
+    >>> 0.3 < bar_ratio(10.0, 20.0, 10.0, 5.0) < 0.8
+    True
+    """
+    s = check_number(sigma_cells, "sigma_cells", low=0.0)
+    bar, flank = bar_kernels(thickness_cells, length_cells, flank_cells, angle)
+    u, v = _bar_frame(length_cells, 0.5 * thickness_cells + flank_cells, angle)
+    f = _bar_score(u, v, thickness_cells, length_cells, s)
+    outside = float((f * flank).sum() / flank.sum())
+    return 0.0 if outside <= 0.0 else float((f * bar).sum() / bar.sum()) / outside
+
+
+def _shape_test(sc: np.ndarray, fr: np.ndarray, occ: np.ndarray, inside: np.ndarray, around: np.ndarray, rho: float,
+                g: float, z: float, conf: float, count: dict[str, float]) -> tuple[np.ndarray, int, float, float]:
+    """One obstacle shape: the centres neither test clears, the number tested, ``tau`` and the
+    threshold ``rho + z tau`` (see the module docstring)."""
+    freef = fr.astype(np.float64)
+    around_free = signal.fftconvolve(freef, around, mode="same")
+    s_a = np.maximum(signal.fftconvolve(sc * freef, around, mode="same"), 0.0) / np.maximum(around_free, 1e-12)
+    # the outside of the grid counts as blocked (a convex shape reaching out covers the first ring)
+    padded = np.pad(occ, 1, constant_values=True).astype(np.float64)
+    clear = signal.fftconvolve(padded, inside, mode="same")[1:-1, 1:-1] < 0.5
+    tested = fr & clear & (around_free >= 0.5 * around.sum()) & (s_a > 0.0)
+    centres = np.zeros(sc.shape, dtype=bool)
+    if not tested.any():
+        return centres, 0, 0.0, -math.inf
+    s_in = np.maximum(signal.fftconvolve(sc, inside, mode="same"), 0.0) / inside.sum()
+    ratio = s_in[tested] / s_a[tested]
+    median, low = np.percentile(ratio, [50.0, ONE_SIGMA_PERCENTILE])
+    tau = float(max(median - low, 0.0))
+    threshold = rho + z * tau
+    chance = counted_chance(s_a[tested], g, **count)
+    centres[tested] = (ratio < threshold) & (chance < conf)
+    return centres, int(tested.sum()), tau, float(threshold)
+
+
+def _covered(centres: np.ndarray, inside: np.ndarray) -> np.ndarray:
+    """The cells that the shape `inside` (point-symmetric, as every kernel here) covers when placed
+    at any of `centres`."""
+    if not centres.any():
+        return np.zeros(centres.shape, dtype=bool)
+    out: np.ndarray = signal.fftconvolve(centres.astype(np.float64), inside, mode="same") > 0.5
+    return out
+
+
 def hidden_obstacles(score: np.ndarray, free: np.ndarray, blocked: np.ndarray, *, resolution: float,
                      sigma_eff_m: float, width_m: float, scale: float, C: float, sigma_p: float, pi_star: float,
-                     confidence: float, risk: float, delta_min: float = 0.1, delta_max: float = 0.9
-                     ) -> HiddenObstacles:
+                     confidence: float, risk: float, delta_min: float = 0.1, delta_max: float = 0.9,
+                     thickness_m: float | None = None) -> HiddenObstacles:
     """The free cells that an obstacle of width `width_m` which the count missed may cover.
 
     Parameters
@@ -164,6 +301,9 @@ def hidden_obstacles(score: np.ndarray, free: np.ndarray, blocked: np.ndarray, *
         A centre whose obstacle would be counted with at least this probability is cleared.
     risk : float, keyword-only
         In ``(0, 1]``: the test's risk; 1 marks nothing.
+    thickness_m : float, optional, keyword-only
+        Thickness of the thinnest obstacle, metres: below `width_m`, bars this thick and
+        `width_m` long are tested too (default None: the disc alone).
 
     Returns
     -------
@@ -173,6 +313,7 @@ def hidden_obstacles(score: np.ndarray, free: np.ndarray, blocked: np.ndarray, *
     --------
     Evidence that is flat except for a dip the blur left where no robot went:
 
+    >>> from scipy import ndimage
     >>> yy, xx = np.mgrid[0:80, 0:80]
     >>> inside = np.hypot(yy - 40, xx - 40) <= 10
     >>> s = 1.0 - ndimage.gaussian_filter(inside.astype(float), 4.0)
@@ -196,32 +337,36 @@ def hidden_obstacles(score: np.ndarray, free: np.ndarray, blocked: np.ndarray, *
     C = check_number(C, "C", low=0.0, low_open=True)
     sigma_p = check_number(sigma_p, "sigma_p", low=0.0)
     pi_star = check_number(pi_star, "pi_star", low=0.0)
+    t = None if thickness_m is None else check_number(thickness_m, "thickness_m", low=0.0, low_open=True)
     R = 0.5 * w / h
-    Ra = R + max(2.0 * sig / h, 2.0)
-    rho = dip_ratio(R, Ra, sig / h)
-    disc, ring = disc_kernels(R, Ra)
+    flank = max(2.0 * sig / h, 2.0)
+    rho = dip_ratio(R, R + flank, sig / h)
+    disc, ring = disc_kernels(R, R + flank)
+    bars = t is not None and t < w
+    bar_rho = bar_ratio(t / h, 2.0 * R, flank, sig / h) if bars and t is not None else math.nan
     none = np.zeros(sc.shape, dtype=bool)
     none.setflags(write=False)
-    nothing = HiddenObstacles(none, 0, 0, rho, 0.0, -math.inf, w)
+    nothing = HiddenObstacles(none, 0, 0, rho, 0.0, -math.inf, w, t, bar_rho)
     if rk >= 1.0 or not fr.any():
         return nothing
-    freef = fr.astype(np.float64)
-    s_in = np.maximum(signal.fftconvolve(sc, disc, mode="same"), 0.0) / disc.sum()
-    ring_free = signal.fftconvolve(freef, ring, mode="same")
-    s_a = np.maximum(signal.fftconvolve(sc * freef, ring, mode="same"), 0.0) / np.maximum(ring_free, 1e-12)
-    clear = ndimage.distance_transform_edt(np.pad(~occ, 1, constant_values=False))[1:-1, 1:-1] > R
-    tested = fr & clear & (ring_free >= 0.5 * ring.sum()) & (s_a > 0.0)
-    if not tested.any():
+    z = float(ndtri(1.0 - rk))
+    count = {"scale": scale, "C": C, "sigma_p": sigma_p, "pi_star": pi_star, "delta_min": delta_min,
+             "delta_max": delta_max}
+    centres, tested, tau, threshold = _shape_test(sc, fr, occ, disc, ring, rho, centre_fraction(w, sig), z, conf,
+                                                  count)
+    if tested == 0:
         return nothing
-    ratio = s_in[tested] / s_a[tested]
-    median, low = np.percentile(ratio, [50.0, ONE_SIGMA_PERCENTILE])
-    tau = float(max(median - low, 0.0))
-    threshold = rho + float(ndtri(1.0 - rk)) * tau
-    g = centre_fraction(w, sig)
-    chance = counted_chance(s_a[tested], g, scale=scale, C=C, sigma_p=sigma_p, pi_star=pi_star,
-                            delta_min=delta_min, delta_max=delta_max)
-    centres = np.zeros(sc.shape, dtype=bool)
-    centres[tested] = (ratio < threshold) & (chance < conf)
-    cells = (signal.fftconvolve(centres.astype(np.float64), disc, mode="same") > 0.5) & fr
+    cells = _covered(centres, disc)
+    n_bars = 0
+    if bars and t is not None:
+        g_bar = bar_fraction(t, w, sig)
+        for k in range(BAR_ORIENTATIONS):
+            angle = math.pi * k / BAR_ORIENTATIONS
+            inside, around = bar_kernels(t / h, 2.0 * R, flank, angle)
+            rho_k = bar_ratio(t / h, 2.0 * R, flank, sig / h, angle)
+            at, _, _, _ = _shape_test(sc, fr, occ, inside, around, rho_k, g_bar, z, conf, count)
+            n_bars += int(at.sum())
+            cells |= _covered(at, inside)
+    cells &= fr
     cells.setflags(write=False)
-    return HiddenObstacles(cells, int(centres.sum()), int(tested.sum()), rho, tau, float(threshold), w)
+    return HiddenObstacles(cells, int(centres.sum()), tested, rho, tau, threshold, w, t, bar_rho, n_bars)

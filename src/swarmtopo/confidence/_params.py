@@ -40,6 +40,12 @@ class ConfidenceParams:
         the hidden-obstacle scan (:func:`~swarmtopo.confidence.hidden_obstacles`), which marks
         unknown the free cells an uncounted obstacle of ``smallest_obstacle_m`` may cover. Default
         (None): ``1 - confidence``, the doubt the verdict allows the count (0.1); 1 blocks none.
+    thinnest_obstacle_m : float or None
+        Thickness, metres (``> 0``), of the thinnest obstacle the roadmap must keep out of: the
+        hidden-obstacle scan then also tests bars this thick and ``smallest_obstacle_m`` long
+        (at least ``smallest_obstacle_m``: the disc alone). Default (None): the disc alone. A
+        bar leaves a shallower dip than a disc, so at a given data rate far more free space
+        cannot be cleared of one (see the README's regime section).
 
     Raises
     ------
@@ -62,6 +68,7 @@ class ConfidenceParams:
     seed: int = 0
     smallest_obstacle_m: float = 0.3
     roadmap_risk: float | None = None
+    thinnest_obstacle_m: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "n_bootstrap", check_int(self.n_bootstrap, "n_bootstrap", low=2))
@@ -75,6 +82,9 @@ class ConfidenceParams:
         if self.roadmap_risk is not None:
             object.__setattr__(self, "roadmap_risk", check_number(self.roadmap_risk, "roadmap_risk", low=0.0,
                                                                   high=1.0, low_open=True))
+        if self.thinnest_obstacle_m is not None:
+            object.__setattr__(self, "thinnest_obstacle_m", check_number(self.thinnest_obstacle_m,
+                                                                         "thinnest_obstacle_m", low=0.0, low_open=True))
 
     @property
     def risk(self) -> float:

@@ -161,7 +161,8 @@ def evidence_hidden(pmap: ProbabilityMap, boot: FeatureBootstrap, seg: Segmentat
     return hidden_obstacles(pmap.score, seg.state == 0, seg.state == 1, resolution=pmap.grid.resolution,
                             sigma_eff_m=coverage.sigma_eff_m, width_m=cp.smallest_obstacle_m, scale=pmap.scale,
                             C=pmap.C, sigma_p=boot.sigma_p, pi_star=boot.pi_star, confidence=cp.confidence,
-                            risk=cp.risk, delta_min=topo.delta_min, delta_max=topo.delta_max)
+                            risk=cp.risk, delta_min=topo.delta_min, delta_max=topo.delta_max,
+                            thickness_m=cp.thinnest_obstacle_m)
 
 
 def log_duration(log: RobotLog) -> float | None:
@@ -217,15 +218,23 @@ def evidence_assessment(boot: FeatureBootstrap, seg: Segmentation, coverage: Cov
         "hidden_obstacle_m2": 0.0 if hidden is None else hidden.area_m2(grid.resolution),
         "hidden_obstacle_ratio": None if hidden is None else hidden.rho,
         "hidden_obstacle_threshold": None if hidden is None or hidden.tested == 0 else hidden.threshold,
+        "thinnest_obstacle_m": cp.thinnest_obstacle_m,
+        "hidden_bar_ratio": None if hidden is None or not np.isfinite(hidden.bar_rho) else hidden.bar_rho,
     }
     reason = v.reason
-    if hidden is not None and hidden.centres:
+    if hidden is not None and (hidden.centres or hidden.bar_centres):
         free_m2 = float(np.count_nonzero(seg.state == 0)) * grid.resolution ** 2
         reason += (f"; the roadmap keeps out of {model['hidden_obstacle_m2']:.3g} m^2 "
                    f"({100.0 * model['hidden_obstacle_m2'] / free_m2:.0f} % of the free space), where an obstacle of "
-                   f"{cp.smallest_obstacle_m:g} m could be hidden without being counted")
+                   f"{cp.smallest_obstacle_m:g} m{_thin(cp.thinnest_obstacle_m, cp.smallest_obstacle_m)} could be hidden "
+                   "without being counted")
     return Assessment(v.distribution, v.confidence, v.verdict, reason, v.advice, obstacles,
                       tuple(u.to_dict() for u in seg.unknown_regions), model)
+
+
+def _thin(thickness_m: float | None, width_m: float) -> str:
+    """`` (or one 0.1 m thick)`` when the scan also tested bars, else nothing."""
+    return f" (or one {thickness_m:g} m thick)" if thickness_m is not None and thickness_m < width_m else ""
 
 
 def not_assessed(labels: np.ndarray, grid: Grid, source: str) -> Assessment:

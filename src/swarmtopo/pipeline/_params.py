@@ -39,6 +39,7 @@ _FLAT: dict[str, tuple[str, str]] = {
     "bootstrap_seed": ("confidence", "seed"),
     "smallest_obstacle": ("confidence", "smallest_obstacle_m"),
     "roadmap_risk": ("confidence", "roadmap_risk"),
+    "thinnest_obstacle": ("confidence", "thinnest_obstacle_m"),
 }
 #: Flat names of :class:`BuildParams`' own fields (not of a stage).
 _TOP: tuple[str, ...] = ("resolution", "score")
