@@ -131,3 +131,17 @@ def test_the_thickness_is_checked_and_off_by_default():
     assert ConfidenceParams(thinnest_obstacle_m=0.05).thinnest_obstacle_m == 0.05
     with pytest.raises(ParameterError, match="thinnest_obstacle_m"):
         ConfidenceParams(thinnest_obstacle_m=-1.0)
+
+
+def test_the_detection_power_of_a_thin_obstacle_is_the_harder_shapes():
+    from swarmtopo.confidence import detection_power
+
+    s = np.linspace(0.2, 3.0, 60).reshape(6, 10)
+    kw = dict(scale=2.0, C=LN10, sigma_eff_m=0.05, width_m=0.2, sigma_p=0.05, pi_star=0.12)
+    disc = detection_power(s, np.ones(s.shape, bool), **kw)
+    thin = detection_power(s, np.ones(s.shape, bool), thickness_m=0.1, **kw)
+    assert disc.centre_fraction == pytest.approx(math.exp(-0.5 * (0.1 / 0.05) ** 2))
+    assert thin.centre_fraction == pytest.approx(bar_fraction(0.1, 0.2, 0.05))
+    assert thin.centre_fraction > disc.centre_fraction and thin.power < disc.power
+    # a thickness of the width or more is the disc again
+    assert detection_power(s, np.ones(s.shape, bool), thickness_m=0.2, **kw) == disc

@@ -282,3 +282,7 @@ def test_the_thin_obstacle_scan_only_adds_unknown_cells_and_says_so(scene, evide
     assert model["hidden_obstacle_m2"] >= base["hidden_obstacle_m2"]
     assert thin.summary()["n_obstacles"] == summary["n_obstacles"]
     assert not np.any(thin.agvd.mask & (st != 0))
+    # the verdict must also see the thin obstacle: its detection power can only be lower
+    assert model["smallest_obstacle_detection"] <= base["smallest_obstacle_detection"] + 1e-12
+    if summary["verdict"] == "uncertain":
+        assert thin.summary()["verdict"] == "uncertain"

@@ -199,9 +199,9 @@ def _add_confidence_options(p: argparse.ArgumentParser) -> None:
                         "more, and of the free space where an uncounted obstacle of --smallest-obstacle cannot be "
                         "ruled out at risk Q (default 1 - the --confidence; 1 blocks none)")
     g.add_argument("--thinnest-obstacle", type=float, default=None, metavar="M",
-                   help="thickness of the thinnest obstacle the roadmap must keep out of, metres: the "
-                        "hidden-obstacle scan also tests bars M thick and --smallest-obstacle long (default: "
-                        "discs of --smallest-obstacle only)")
+                   help="thickness of the thinnest obstacle the map must resolve, metres: the verdict and "
+                        "the hidden-obstacle scan also consider bars M thick and --smallest-obstacle long "
+                        "(default: discs of --smallest-obstacle only)")
 
 
 def build_params(args: argparse.Namespace) -> BuildParams:

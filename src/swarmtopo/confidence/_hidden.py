@@ -59,10 +59,10 @@ from scipy.special import ndtr, ndtri
 from scipy.stats import ncx2
 
 from .._validate import check_array, check_number
-from ._resolution import centre_fraction, counted_chance
+from ._resolution import bar_fraction, bar_score, centre_fraction, counted_chance
 
-__all__ = ["BAR_ORIENTATIONS", "HiddenObstacles", "bar_fraction", "bar_kernels", "bar_ratio", "dip_ratio",
-           "disc_kernels", "hidden_obstacles"]
+__all__ = ["BAR_ORIENTATIONS", "HiddenObstacles", "bar_kernels", "bar_ratio", "dip_ratio", "disc_kernels",
+           "hidden_obstacles"]
 
 #: The percentile of ``ratio`` one standard deviation below the median of a normal spread.
 ONE_SIGMA_PERCENTILE = 100.0 * float(ndtr(-1.0))
@@ -193,34 +193,6 @@ def bar_kernels(thickness_cells: float, length_cells: float, flank_cells: float,
     return inside.astype(np.float64), flank.astype(np.float64)
 
 
-def _bar_score(u: np.ndarray, v: np.ndarray, t: float, length: float, sigma: float) -> np.ndarray:
-    """The blurred free density around a bar ``t`` thick and `length` long, at ``(u, v)``."""
-    if sigma == 0.0:
-        return np.where((np.abs(u) <= 0.5 * t) & (np.abs(v) <= 0.5 * length), 0.0, 1.0)
-    across = ndtr((0.5 * t - u) / sigma) - ndtr((-0.5 * t - u) / sigma)
-    along = ndtr((0.5 * length - v) / sigma) - ndtr((-0.5 * length - v) / sigma)
-    out: np.ndarray = 1.0 - across * along
-    return out
-
-
-def bar_fraction(thickness_m: float, length_m: float, sigma_eff_m: float) -> float:
-    """Fraction ``g`` of the free density left at the centre of a bar obstacle `thickness_m` thick
-    and `length_m` long under a Gaussian blur of standard deviation `sigma_eff_m`:
-    ``1 - (1 - 2 Phi(-t / 2 sigma)) (1 - 2 Phi(-L / 2 sigma))``.
-
-    Examples
-    --------
-    >>> bar_fraction(0.1, 0.2, 0.0)
-    0.0
-    >>> round(bar_fraction(0.1, 1e9, 0.05), 4)  # an endless bar: 2 Phi(-1)
-    0.3173
-    """
-    t = check_number(thickness_m, "thickness_m", low=0.0, low_open=True)
-    length = check_number(length_m, "length_m", low=0.0, low_open=True)
-    s = check_number(sigma_eff_m, "sigma_eff_m", low=0.0)
-    return float(_bar_score(np.zeros(1), np.zeros(1), t, length, s)[0])
-
-
 def bar_ratio(thickness_cells: float, length_cells: float, flank_cells: float, sigma_cells: float,
               angle: float = 0.0) -> float:
     """The mean score over a bar obstacle divided by its mean over the bar's flanks
@@ -237,7 +209,7 @@ def bar_ratio(thickness_cells: float, length_cells: float, flank_cells: float, s
     s = check_number(sigma_cells, "sigma_cells", low=0.0)
     bar, flank = bar_kernels(thickness_cells, length_cells, flank_cells, angle)
     u, v = _bar_frame(length_cells, 0.5 * thickness_cells + flank_cells, angle)
-    f = _bar_score(u, v, thickness_cells, length_cells, s)
+    f = bar_score(u, v, thickness_cells, length_cells, s)
     outside = float((f * flank).sum() / flank.sum())
     return 0.0 if outside <= 0.0 else float((f * bar).sum() / bar.sum()) / outside
 

@@ -41,11 +41,12 @@ class ConfidenceParams:
         unknown the free cells an uncounted obstacle of ``smallest_obstacle_m`` may cover. Default
         (None): ``1 - confidence``, the doubt the verdict allows the count (0.1); 1 blocks none.
     thinnest_obstacle_m : float or None
-        Thickness, metres (``> 0``), of the thinnest obstacle the roadmap must keep out of: the
-        hidden-obstacle scan then also tests bars this thick and ``smallest_obstacle_m`` long
-        (at least ``smallest_obstacle_m``: the disc alone). Default (None): the disc alone. A
-        bar leaves a shallower dip than a disc, so at a given data rate far more free space
-        cannot be cleared of one (see the README's regime section).
+        Thickness, metres (``> 0``), of the thinnest obstacle the map must resolve: a bar this
+        thick and ``smallest_obstacle_m`` long. The detection power takes the harder of it and
+        the disc, and the hidden-obstacle scan also tests such bars (at least
+        ``smallest_obstacle_m``: the disc alone). Default (None): the disc alone. A bar leaves a
+        shallower dip than a disc, so at a given data rate fewer maps are confident and far more
+        free space cannot be cleared of one (see the README's regime section).
 
     Raises
     ------

@@ -13,7 +13,10 @@ The model, for an obstacle at a free cell of score ``s``:
   standard deviation ``sigma_eff``; the true density is zero inside the obstacle. For the most
   compact obstacle of width ``w``, the disc of radius ``R = w / 2``, the fraction of the free
   density left at its centre is ``g = 1 - P(|X| < R) = exp(-R^2 / (2 sigma_eff^2))`` (Rayleigh
-  distribution of ``|X|``); any other shape of that width blocks more of the Gaussian.
+  distribution of ``|X|``); any other shape at least ``w`` across in every direction blocks
+  more of the Gaussian. An obstacle thinner than that can block less: a bar ``t`` thick and
+  ``w`` long leaves ``g = 1 - (1 - 2 Phi(-t / 2 sigma_eff)) (1 - 2 Phi(-w / 2 sigma_eff))``
+  (:func:`bar_fraction`), and with a thinnest obstacle ``t`` the harder of the two is used.
 - The score at its centre is then ``g s``; its hole is born near the surrounding free level
   ``p(s)`` (at most ``delta_max``) and dies at ``p(g s)`` (at least ``delta_min``), so its
   expected persistence is ``p(s) - p(g s)``.
@@ -40,7 +43,7 @@ from .._validate import check_array, check_number
 from ..probability import scaled_probability
 from ..topology import feature_threshold
 
-__all__ = ["Detection", "centre_fraction", "counted_chance", "detection_power"]
+__all__ = ["Detection", "bar_fraction", "bar_score", "centre_fraction", "counted_chance", "detection_power"]
 
 
 def centre_fraction(width_m: float, sigma_eff_m: float) -> float:
@@ -61,6 +64,36 @@ def centre_fraction(width_m: float, sigma_eff_m: float) -> float:
     return math.exp(-((0.5 * w) ** 2) / (2.0 * s * s))
 
 
+def bar_score(u: np.ndarray, v: np.ndarray, t: float, length: float, sigma: float) -> np.ndarray:
+    """The blurred free density around a bar `t` thick and `length` long, at ``(u, v)`` in its frame
+    (``u`` across, ``v`` along; all in one unit): ``1 - [Phi((t/2 - u)/sigma) - Phi((-t/2 - u)/sigma)]
+    [Phi((L/2 - v)/sigma) - Phi((-L/2 - v)/sigma)]``, the indicator of the outside when ``sigma = 0``."""
+    if sigma == 0.0:
+        return np.where((np.abs(u) <= 0.5 * t) & (np.abs(v) <= 0.5 * length), 0.0, 1.0)
+    across = ndtr((0.5 * t - u) / sigma) - ndtr((-0.5 * t - u) / sigma)
+    along = ndtr((0.5 * length - v) / sigma) - ndtr((-0.5 * length - v) / sigma)
+    out: np.ndarray = 1.0 - across * along
+    return out
+
+
+def bar_fraction(thickness_m: float, length_m: float, sigma_eff_m: float) -> float:
+    """Fraction ``g`` of the free density left at the centre of a bar obstacle `thickness_m` thick
+    and `length_m` long under a Gaussian blur of standard deviation `sigma_eff_m`:
+    ``1 - (1 - 2 Phi(-t / 2 sigma)) (1 - 2 Phi(-L / 2 sigma))``.
+
+    Examples
+    --------
+    >>> bar_fraction(0.1, 0.2, 0.0)
+    0.0
+    >>> round(bar_fraction(0.1, 1e9, 0.05), 4)  # an endless bar: 2 Phi(-1)
+    0.3173
+    """
+    t = check_number(thickness_m, "thickness_m", low=0.0, low_open=True)
+    length = check_number(length_m, "length_m", low=0.0, low_open=True)
+    s = check_number(sigma_eff_m, "sigma_eff_m", low=0.0)
+    return float(bar_score(np.zeros(1), np.zeros(1), t, length, s)[0])
+
+
 @dataclass(frozen=True)
 class Detection:
     """The detection power of a map for its smallest obstacle.
@@ -69,11 +102,13 @@ class Detection:
     ----------
     power : float
         Mean over the explored free cells of the probability that a disc obstacle of width
-        ``width_m`` centred there would be counted, in ``[0, 1]`` (0 when no cell is explored).
+        ``width_m`` (or the bar of the thinnest obstacle, when it is harder) centred there would be
+        counted, in ``[0, 1]`` (0 when no cell is explored).
     width_m : float
         The obstacle's width, metres (``ConfidenceParams.smallest_obstacle_m``).
     centre_fraction : float
-        ``g``: the fraction of the free evidence left at its centre (:func:`centre_fraction`).
+        ``g``: the fraction of the free evidence left at its centre (:func:`centre_fraction`, or
+        :func:`bar_fraction` for the bar).
     cells : int
         Number of explored free cells averaged over.
     """
@@ -86,8 +121,12 @@ class Detection:
 
 def detection_power(score: np.ndarray, explored_free: np.ndarray, *, scale: float, C: float, sigma_eff_m: float,
                     width_m: float, sigma_p: float, pi_star: float, delta_min: float = 0.1,
-                    delta_max: float = 0.9) -> Detection:
+                    delta_max: float = 0.9, thickness_m: float | None = None) -> Detection:
     """The probability that an obstacle of width `width_m` in explored free space would be counted.
+
+    With `thickness_m` below the width, the obstacle is the harder of a disc of diameter
+    `width_m` and a bar `thickness_m` thick and `width_m` long: the one whose centre keeps more
+    of the free density (``max`` of :func:`centre_fraction` and :func:`bar_fraction`).
 
     Parameters
     ----------
@@ -111,6 +150,8 @@ def detection_power(score: np.ndarray, explored_free: np.ndarray, *, scale: floa
     delta_min, delta_max : float, keyword-only
         The filtration's range (defaults 0.1 and 0.9): a centre below ``delta_min`` never enters
         (an arrow), and births are clipped at ``delta_max``.
+    thickness_m : float, optional, keyword-only
+        Thickness of the thinnest obstacle, metres (default None: the disc alone).
 
     Returns
     -------
@@ -133,6 +174,8 @@ def detection_power(score: np.ndarray, explored_free: np.ndarray, *, scale: floa
     sp = check_number(sigma_p, "sigma_p", low=0.0)
     ps = check_number(pi_star, "pi_star", low=0.0)
     g = centre_fraction(width_m, sigma_eff_m)
+    if thickness_m is not None and check_number(thickness_m, "thickness_m", low=0.0, low_open=True) < width_m:
+        g = max(g, bar_fraction(thickness_m, width_m, sigma_eff_m))
     s = sc[mask]
     if s.size == 0:
         return Detection(0.0, float(width_m), g, 0)

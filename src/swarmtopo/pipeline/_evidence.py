@@ -197,7 +197,7 @@ def evidence_assessment(boot: FeatureBootstrap, seg: Segmentation, coverage: Cov
     detection = detection_power(pmap.score, explored_free, scale=pmap.scale, C=pmap.C,
                                 sigma_eff_m=coverage.sigma_eff_m, width_m=cp.smallest_obstacle_m,
                                 sigma_p=boot.sigma_p, pi_star=boot.pi_star, delta_min=topo.delta_min,
-                                delta_max=topo.delta_max) if pmap.scale > 0 else None
+                                delta_max=topo.delta_max, thickness_m=cp.thinnest_obstacle_m) if pmap.scale > 0 else None
     power = None if detection is None else detection.power
     v = verdict(evidence, seg.unknown_regions, duration_s=duration_s, params=cp, sigma_p=boot.sigma_p,
                 blur_fwhm_m=blur, detection=power)
