@@ -80,8 +80,9 @@ def main() -> None:
     print(f"  {'evidence build':<22s} {evidence:8.3f} s  (the tiles replace the probability map)")
     print(f"  ratio evidence build / paper build: {evidence / paper:.2f}x   (paper build + trust work) / paper "
           f"build: {(paper + trust) / paper:.2f}x   (goal: <= 3x)")
+    thin = evidence - t["hidden-obstacle scan"] + bars
     print(f"  with the thin-obstacle scan (--thinnest-obstacle {0.5 * params.smallest_obstacle_m:g}): scan {bars:.3f} s, "
-          f"(paper build + trust work) / paper build: {(paper + trust - t['hidden-obstacle scan'] + bars) / paper:.2f}x")
+          f"evidence build / paper build: {thin / paper:.2f}x")
     print(f"  sigma_p = {boot.sigma_p:.4f}, pi* = {boot.pi_star:.3f}, {len(boot.features)} H1 features, "
           f"{sum(f.significant for f in boot.features)} significant")
 
