@@ -61,16 +61,19 @@ def test_build_flags_reach_the_summary(tmp_path):
     out = tmp_path / "out"
     flags = ["--resolution", "0.05", "--rescale", "max", "--quantile", "0.9", "--no-truncate",
              "--gvd-method", "literal", "--ph-backend", "gudhi", "--confidence", "0.8", "--bootstrap", "6",
-             "--thinnest-obstacle", "0.12"]
+             "--thinnest-obstacle", "0.12",
+             "--kernel", "segment", "--segment-max-gap", "1.5"]
     assert main(["run", "square-1", "-o", str(out), "--robots", "6", "--duration", "5", *flags,
                  "--no-figures", "--no-evaluate"]) == 0
     params = json.loads((out / "summary.json").read_text())["parameters"]
-    expected = BuildParams(0.05, ProbabilityParams(rescale="max", quantile=0.9, truncate=False),
+    expected = BuildParams(0.05, ProbabilityParams(rescale="max", quantile=0.9, truncate=False, kernel="segment",
+                                                   segment_max_gap_s=1.5),
                            TopologyParams(backend="gudhi"), GvdParams(method="literal"), "evidence",
                            ConfidenceParams(n_bootstrap=6, confidence=0.8, thinnest_obstacle_m=0.12))
     assert params == expected.flat()
     assert list(params) == ["resolution", "rescale", "quantile", "C", "support_sigmas", "truncate",
-                            "delta_min", "delta_max", "gvd_method", "roadmap", "robot_radius", "min_obstacle_area",
+                            "kernel", "segment_max_gap", "delta_min", "delta_max", "gvd_method", "roadmap",
+                            "robot_radius", "min_obstacle_area",
                             "ph_backend", "score", "n_bootstrap", "confidence", "confidence_level", "bootstrap_seed",
                             "smallest_obstacle", "roadmap_risk", "thinnest_obstacle"]
 
@@ -87,7 +90,8 @@ def test_an_invalid_quantile_is_one_line_and_status_2(tmp_path, capsys):
 
 def test_flat_parameters_round_trip():
     flat = {"resolution": 0.02, "rescale": "max", "quantile": 0.8, "C": 2.0, "support_sigmas": 5.0, "truncate": False,
-            "delta_min": 0.2, "delta_max": 0.8, "gvd_method": "literal", "roadmap": "gvd", "robot_radius": 0.15,
+            "kernel": None, "segment_max_gap": 1.5, "delta_min": 0.2, "delta_max": 0.8, "gvd_method": "literal",
+            "roadmap": "gvd", "robot_radius": 0.15,
             "min_obstacle_area": 0.01, "ph_backend": "gudhi", "score": "paper",
             "n_bootstrap": 9, "confidence": 0.95, "confidence_level": 0.9, "bootstrap_seed": 2,
             "smallest_obstacle": 0.2, "roadmap_risk": 0.05, "thinnest_obstacle": 0.1}

@@ -10,7 +10,7 @@ from swarmtopo.errors import ParameterError
 from swarmtopo.logs import RobotLog
 from swarmtopo.pipeline import BuildParams, build_map
 from swarmtopo.pipeline._dask import chains, dask_build_map, dask_score_tiles, partition_records
-from swarmtopo.probability import robot_score_tiles
+from swarmtopo.probability import ProbabilityParams, robot_score_tiles
 from swarmtopo.swarm import SimulationParams, simulate
 
 distributed = pytest.importorskip("distributed")
@@ -92,10 +92,11 @@ def test_chains_take_every_partition_once_and_balance_the_workers(setup, size, g
         assert len(out) == plan.n_groups and load.max() - load.min() <= biggest
 
 
-@pytest.mark.parametrize("score", ["evidence", "paper"])
+@pytest.mark.parametrize("score", ["evidence", "paper", "evidence-segment"])
 def test_dask_build_equals_the_local_build(setup, client, score):
     domain, log = setup
-    params = BuildParams(resolution=0.05, score=score)
+    kernel = "segment" if score.endswith("segment") else "point"
+    params = BuildParams(resolution=0.05, score=score.split("-")[0], probability=ProbabilityParams(kernel=kernel))
     ref = build_map(log, domain, params)
     got = dask_build_map(log, domain, params, client=client, size=50)
     np.testing.assert_allclose(got.p_free, ref.p_free, rtol=0, atol=1e-12)

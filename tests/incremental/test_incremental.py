@@ -9,7 +9,7 @@ from swarmtopo.domain import load_domain
 from swarmtopo.errors import LogFormatError, ParameterError
 from swarmtopo.logs import RobotLog
 from swarmtopo.pipeline import BuildParams, IncrementalMap, build_map
-from swarmtopo.probability import robot_score_tiles
+from swarmtopo.probability import ProbabilityParams, path_segments, robot_score_tiles
 from swarmtopo.swarm import SimulationParams, simulate
 
 H = 0.05
@@ -78,9 +78,27 @@ def test_random_splits_and_orders_give_the_batch_map_bitwise(domain, log, seed):
     _same(inc.snapshot(), ref)
 
 
-def test_time_ordered_stream_updates_tiles_in_place(domain, log):
-    """Records that arrive in time order are added to their tiles at once (no rebuild)."""
-    params = BuildParams(resolution=H)
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_segment_kernel_gives_the_batch_map_bitwise_in_any_order(domain, log, seed):
+    params = BuildParams(resolution=H, probability=ProbabilityParams(kernel="segment"))
+    ref = build_map(log, domain, params)
+    point = BuildParams(resolution=H, probability=ProbabilityParams(kernel="point"))
+    assert not np.array_equal(ref.probability.score, build_map(log, domain, point).probability.score)
+    cols = _columns(log)
+    rng = np.random.default_rng(seed)
+    perm = rng.permutation(len(log))
+    inc = IncrementalMap(domain, params, metadata=log.metadata)
+    for part in np.split(perm, np.sort(rng.choice(np.arange(1, len(log)), size=5, replace=False))):
+        inc.add(_take(cols, part))
+        inc.snapshot()  # a snapshot between batches: the groups that got records are re-accumulated
+    _same(inc.snapshot(), ref)
+
+
+@pytest.mark.parametrize("kernel", ["point", "segment"])
+def test_time_ordered_stream_updates_tiles_in_place(domain, log, kernel):
+    """Records that arrive in time order are added to their tiles at once (no rebuild); with the
+    segment kernel, each adds the segment from its robot's previous record."""
+    params = BuildParams(resolution=H, probability=ProbabilityParams(kernel=kernel))
     cols = _columns(log)
     order = np.lexsort((cols["seq"], cols["t"]))
     inc = IncrementalMap(domain, params, metadata=log.metadata)
@@ -90,7 +108,8 @@ def test_time_ordered_stream_updates_tiles_in_place(domain, log):
     for part in np.array_split(order[len(order) // 2:], 5):
         inc.add(_take(cols, part))
         assert not inc._dirty, "an in-order record should not mark its tile"
-    ref = robot_score_tiles(log.mean, log.cov, log.robot, inc.grid)
+    seg = path_segments(log.mean, log.cov, log.robot, log.t, max_gap_s=2.0) if kernel == "segment" else log
+    ref = robot_score_tiles(seg.mean, seg.cov, log.robot, inc.grid)
     assert np.array_equal(inc.score_tiles().tiles, ref.tiles)
     _same(inc.snapshot(), build_map(log, domain, params))
 

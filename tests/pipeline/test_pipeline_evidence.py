@@ -19,7 +19,7 @@ from swarmtopo.errors import ParameterError
 from swarmtopo.gvd import wave_propagation
 from swarmtopo.outputs import MAP_ARRAYS, load_maps, load_summary, state_map
 from swarmtopo.pipeline import Assessment, BuildParams, build_map, write_outputs
-from swarmtopo.probability import probability_map
+from swarmtopo.probability import ProbabilityParams, path_segments, probability_map
 from swarmtopo.segmentation import segment_obstacles
 from swarmtopo.swarm import SimulationParams, simulate
 from swarmtopo.topology import persistent_homology
@@ -207,7 +207,9 @@ def test_a_blurred_log_is_uncertain_and_names_the_blur():
     # the paper's swarm on square-1 with every covariance 16x larger: a blur 4x wider
     domain = load_domain("square-1")
     log = simulate(domain, SimulationParams(n_robots=50, duration=160.0), rng=4)
-    params = BuildParams(resolution=RESOLUTION, confidence=ConfidenceParams(n_bootstrap=8))
+    # the point kernel: the blur is then the records' own (the segment kernel adds the path's)
+    params = BuildParams(resolution=RESOLUTION, confidence=ConfidenceParams(n_bootstrap=8),
+                         probability=ProbabilityParams(kernel="point"))
     clean_result = build_map(log, domain, params)
     clean = clean_result.summary()
     sigma = np.sqrt(0.5 * (log.cov[:, 0, 0] + log.cov[:, 1, 1]))
@@ -233,6 +235,12 @@ def test_a_blurred_log_is_uncertain_and_names_the_blur():
     assert cm["smallest_obstacle_detection"] == pytest.approx(again.power, rel=1e-12)
     assert cm["smallest_obstacle_detection"] >= 0.9 and "would be counted" not in clean["reason"]
     assert blurred["confidence_model"]["smallest_obstacle_detection"] < 0.5
+    # with the segment kernel (the default) the blur is that of the path-segment records
+    seg = path_segments(log.mean, log.cov, log.robot, log.t, max_gap_s=2.0)
+    seg_sigma = np.sqrt(0.5 * (seg.cov[:, 0, 0] + seg.cov[:, 1, 1]))
+    default = build_map(log, domain, BuildParams(resolution=RESOLUTION, confidence=ConfidenceParams(n_bootstrap=8)))
+    assert default.summary()["confidence_model"]["blur_fwhm_m"] == pytest.approx(
+        2 * math.sqrt(2 * math.log(2)) * math.sqrt(2) * float(np.median(seg_sigma)), rel=1e-9)
     assert "would be counted with probability" in blurred["reason"]
     # where such an obstacle could hide uncounted, the roadmap keeps out (and the reason says how much)
     hidden = blurred["confidence_model"]["hidden_obstacle_m2"]

@@ -83,7 +83,7 @@ def test_estimates_outside_the_domain_or_in_obstacles(clean_log, domain, clean):
 
 def test_thin_coverage(domain, clean):
     assert thin_coverage(clean, domain) is None
-    short = simulate(domain, SimulationParams(n_robots=50, duration=40.0), rng=2)
+    short = simulate(domain, SimulationParams(n_robots=50, duration=25.0), rng=2)
     result = build_map(short, domain, PARAMS)
     line = thin_coverage(result, domain)
     assert line is not None and "covers only" in line and line in result.warnings

@@ -12,6 +12,7 @@ from conftest import TOKEN, auth, records, stored_log
 from swarmtopo.errors import LogFormatError
 from swarmtopo.logs import RobotLog
 from swarmtopo.pipeline import build_map
+from swarmtopo.swarm import SimulationParams, simulate
 
 
 def _post(client, body, **headers):
@@ -151,23 +152,21 @@ def test_body_size_and_rate_limits(tmp_path, domain, params, log):
         service.close()
 
 
-def test_plan_and_errors(app_client, log):
+def test_plan_and_errors(app_client, domain):
     client, service = app_client
     assert client.get("/v1/map").status_code == 503
+    # a swarm that covers the map well enough for a roadmap that keeps the positional-uncertainty
+    # margin (the session's 30 robots x 100 s leave no usable edge)
+    log = simulate(domain, SimulationParams(n_robots=30, duration=160.0), rng=7)
     assert _post(client, records(log)).status_code == 200
     snap = service.wait_until_current()
-    # two roadmap cells far apart on one piece of roadmap (this thin log leaves the corners unknown, where
-    # `plan` refuses to start, and free space where an obstacle may hide cuts the roadmap)
-    from swarmtopo.grid import Grid
+    # the two ends of the longest roadmap edge
+    from swarmtopo import TopoMap
 
-    grid = Grid.from_dict(json.loads((snap.folder / "summary.json").read_text())["grid"])
-    from scipy import ndimage
-
-    lab, _ = ndimage.label(np.load(snap.folder / "maps.npz")["agvd"], structure=np.ones((3, 3)))
-    iy, ix = np.nonzero(lab == np.argmax(np.bincount(lab.ravel())[1:]) + 1)  # the largest piece of roadmap
-    a, b = int(np.argmin(ix + iy)), int(np.argmax(ix + iy))
-    start = f"{grid.x_centers[ix[a]]},{grid.y_centers[iy[a]]}"
-    goal = f"{grid.x_centers[ix[b]]},{grid.y_centers[iy[b]]}"
+    graph = TopoMap.load(snap.folder).graph
+    u, v, _ = max(graph.edges(data=True), key=lambda e: e[2]["length"])
+    start = f"{graph.nodes[u]['x']},{graph.nodes[u]['y']}"
+    goal = f"{graph.nodes[v]['x']},{graph.nodes[v]['y']}"
     r = client.get(f"/v1/plan?start={start}&goal={goal}&k=2")
     assert r.status_code == 200, r.text
     doc = r.json()

@@ -138,6 +138,13 @@ def _add_build_options(p: argparse.ArgumentParser) -> None:
                    help=f"quantile for --rescale quantile (default {prob.quantile})")
     g.add_argument("--no-truncate", action="store_true",
                    help="use the paper's plain cell integrals instead of Gaussians conditioned on the domain")
+    g.add_argument("--kernel", choices=ProbabilityParams.KERNELS, default=None,
+                   help="what the score integrates: a Gaussian per record (point, Eq. 2) or per path segment "
+                        "from a robot's previous record (segment); default segment for --score evidence, point "
+                        "for --score paper (always Eq. 2)")
+    g.add_argument("--segment-max-gap", type=float, default=prob.segment_max_gap_s, metavar="S",
+                   help="--kernel segment joins records of a robot at most S seconds apart "
+                        f"(default {prob.segment_max_gap_s:g})")
     g.add_argument("--gvd-method", choices=GvdParams.METHODS, default=gvd.method,
                    help="corrected wave propagation or the paper's Algorithm 1 taken literally")
     g.add_argument("--roadmap", choices=GvdParams.ROADMAPS, default=gvd.roadmap,
@@ -214,7 +221,8 @@ def build_params(args: argparse.Namespace) -> BuildParams:
 
     return BuildParams(
         resolution=args.resolution,
-        probability=ProbabilityParams(rescale=args.rescale, quantile=args.quantile, truncate=not args.no_truncate),
+        probability=ProbabilityParams(rescale=args.rescale, quantile=args.quantile, truncate=not args.no_truncate,
+                                      kernel=args.kernel, segment_max_gap_s=args.segment_max_gap),
         topology=TopologyParams(backend=args.ph_backend),
         gvd=GvdParams(method=args.gvd_method, roadmap=args.roadmap, robot_radius=args.robot_radius,
                       min_obstacle_area=args.min_obstacle_area),

@@ -30,6 +30,7 @@ from ._evidence import (
     map_coverage,
     not_assessed,
     paper_probability,
+    scored_log,
     tiles_probability,
 )
 from ._jit import JitClock
@@ -123,7 +124,8 @@ def build_stages(log: RobotLog, domain: Domain, grid: Grid, params: BuildParams,
     tiles : ScoreTiles, optional
         The score tiles of `log`'s records on `grid`, made elsewhere (the incremental map, Dask):
         the probability map is then the rescaled ``tiles.total()``. With the tiles of
-        :func:`~swarmtopo.probability.robot_score_tiles` the result is bitwise :func:`build_map`'s;
+        :func:`~swarmtopo.probability.robot_score_tiles` (of :func:`~swarmtopo.pipeline._evidence.scored_log`'s
+        records for the evidence score) the result is bitwise :func:`build_map`'s;
         with ``score="paper"`` it equals it to about 1e-15 relative (the tiles' sum instead of one
         running sum). `tiles_s` (seconds spent making them) is added to the ``probability_map`` timing.
     clipped : tuple of str
@@ -168,12 +170,13 @@ def _evidence_build(log: RobotLog, domain: Domain, grid: Grid, params: BuildPara
     hidden-obstacle scan, verdict, and the AGVD that keeps out of unknown space and whose every
     cell keeps a positive clearance lower bound (:func:`~swarmtopo.gvd.keep_clear` by ``sigma_eff``)."""
     with stages.stage("probability map", "probability_map"):
+        records = scored_log(log, params)  # the log's own, or its path segments
         if tiles is None:
-            tiles, pmap = evidence_probability(log, grid, params)
+            tiles, pmap = evidence_probability(records, grid, params)
         else:
-            pmap = tiles_probability(tiles, grid, params, len(log))
+            pmap = tiles_probability(tiles, grid, params, len(records))
     with stages.stage("coverage", "coverage"):
-        cov = map_coverage(log, pmap)
+        cov = map_coverage(records, pmap)
     with stages.stage("persistent homology", "persistent_homology"):
         barcode = evidence_topology(pmap.p_free, params)
     with stages.stage("confidence", "confidence"):

@@ -24,6 +24,7 @@ from ..grid import Grid
 from ..logs import RobotLog
 from ..probability import ScoreTiles
 from ..probability._records import accumulate_score, prepare_records
+from ._evidence import scored_log
 from ._incremental import GROUPS, build_from_tiles
 from ._outside import check_outside
 from ._params import BuildParams
@@ -237,7 +238,7 @@ def dask_build_map(log: RobotLog, domain: Domain, params: BuildParams | None = N
     client = open_client(scheduler) if own else client
     try:
         t0 = time.perf_counter()
-        tiles = dask_score_tiles(log, grid, params, client, size=size)
+        tiles = dask_score_tiles(scored_log(log, params), grid, params, client, size=size)
         tiles_s = time.perf_counter() - t0
     finally:
         if own:

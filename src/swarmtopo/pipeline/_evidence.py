@@ -6,7 +6,8 @@ Each phase is a plain function of explicit data, so that each can be tested alon
 ``score="evidence"``:
 
 1. :func:`evidence_probability`: per-robot-group score tiles and their sum rescaled as the
-   paper rescales (``p_free``); :func:`map_coverage`, the coverage map;
+   paper rescales (``p_free``); :func:`map_coverage`, the coverage map; both of the records of
+   :func:`scored_log` (the log's own, or its path segments with ``kernel="segment"``);
 2. :func:`evidence_topology`: the barcode of ``p_free`` with the cells of every bar;
 3. :func:`evidence_bootstrap`: the bootstrap over robot groups (``sigma_p``, each feature's
    ``q``) and the significant features;
@@ -50,6 +51,7 @@ from ..probability import (
     ProbabilityMap,
     ScoreTiles,
     coverage_map,
+    path_segments,
     probability_map,
     rescale_score,
     robot_score_tiles,
@@ -61,7 +63,7 @@ from ._result import Assessment, ObstacleReport, obstacle_reports
 
 __all__ = ["NOT_ASSESSED", "candidate_holes", "evidence_assessment", "evidence_bootstrap", "evidence_hidden",
            "evidence_probability", "evidence_segmentation", "evidence_topology", "log_duration", "map_coverage",
-           "not_assessed", "paper_probability", "tiles_probability"]
+           "not_assessed", "paper_probability", "scored_log", "tiles_probability"]
 
 #: The reason given by builds without a confidence model.
 NOT_ASSESSED = {
@@ -69,6 +71,18 @@ NOT_ASSESSED = {
              "counted; use --score evidence for a confidence and a verdict",
     "occupancy": "built from an exact occupancy grid: nothing to assess",
 }
+
+
+def scored_log(log: RobotLog, params: BuildParams) -> RobotLog:
+    """The records the evidence score integrates: `log` itself (``params.kernel == "point"``), or
+    its path-segment records (``"segment"``, the evidence score's default,
+    :func:`~swarmtopo.probability.path_segments`), with the same metadata; the coverage and the
+    bootstrap use the same records."""
+    prob = params.probability
+    if params.kernel == "point" or len(log) == 0:
+        return log
+    seg = path_segments(log.mean, log.cov, log.robot, log.t, max_gap_s=prob.segment_max_gap_s)
+    return RobotLog(seg.robot, seg.t, seg.mean, seg.cov, None, log.metadata)
 
 
 def evidence_probability(log: RobotLog, grid: Grid, params: BuildParams) -> tuple[ScoreTiles, ProbabilityMap]:

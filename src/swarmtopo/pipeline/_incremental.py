@@ -20,7 +20,7 @@ from ..domain import Domain, domain_grid
 from ..errors import ParameterError
 from ..grid import Grid
 from ..logs import RobotLog
-from ..probability import ScoreTiles
+from ..probability import ScoreTiles, path_segments
 from ..probability._records import prepare_records
 from ._build import build_stages
 from ._incoming import Records, records_log
@@ -44,6 +44,7 @@ class _Robot:
     last: tuple[float, int] = (-np.inf, -1)
     n: int = 0
     sorted_cache: tuple[np.ndarray, ...] | None = None
+    tail: tuple[float, np.ndarray, np.ndarray] | None = None  # (t, mean, cov) of the record keyed `last`
 
     def columns(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(t, seq, mean, cov)`` of all its records, sorted by time then sequence number."""
@@ -54,6 +55,20 @@ class _Robot:
             self.chunks = [self.sorted_cache]
         t, seq, mean, cov = self.sorted_cache
         return t, seq, mean, cov
+
+
+def _appended_segments(before: tuple[float, np.ndarray, np.ndarray] | None, t: np.ndarray, mean: np.ndarray,
+                       cov: np.ndarray, robot: int, max_gap_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """The path-segment records of a robot's new records (time order) that follow `before`, its
+    last record so far (None: it has none), as :func:`~swarmtopo.probability.path_segments` of
+    the robot's whole log gives them."""
+    if before is not None:
+        t = np.r_[before[0], t]
+        mean = np.concatenate([before[1][None], mean])
+        cov = np.concatenate([before[2][None], cov])
+    seg = path_segments(mean, cov, np.full(t.shape[0], robot, dtype=np.int64), t, max_gap_s=max_gap_s)
+    skip = 0 if before is None else 1
+    return seg.mean[skip:], seg.cov[skip:]
 
 
 def build_from_tiles(log: RobotLog, domain: Domain, grid: Grid, params: BuildParams, tiles: ScoreTiles, *,
@@ -105,7 +120,10 @@ class IncrementalMap:
     (a record older than its robot's last one, or, beyond 64 robots, a record of a robot that is
     not the last of its group, or a new robot that changes the deal), the tile is marked and
     re-accumulated from the stored records at the next :meth:`snapshot`, O(records of the group),
-    which keeps the result bitwise.
+    which keeps the result bitwise. With the segment kernel (the evidence score's default) a
+    record's kernel is the path segment from its robot's previous record
+    (:func:`~swarmtopo.probability.path_segments`), so a record that comes last adds that one
+    kernel, and a re-accumulated group takes the segments of its stored records: bitwise too.
 
     *What reruns.* Persistent homology, the bootstrap, the segmentation, the verdict and the AGVD
     rerun in :meth:`snapshot`, and only when records changed since the last one (otherwise the
@@ -214,15 +232,20 @@ class IncrementalMap:
         if new_ids:
             self._redeal()
         starts = np.flatnonzero(np.r_[True, robot[1:] != robot[:-1]])
-        now: list[np.ndarray] = []
+        prob = self.params.probability
+        kernels: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         for a, b in zip(starts, np.r_[starts[1:], robot.size], strict=True):
-            if self._store(int(robot[a]), np.arange(a, b), t, s, mean, cov):
-                now.append(np.arange(a, b))
-        if now:  # every record that comes last in its tile: one kernel call for the whole batch
-            i = np.concatenate(now)
-            prob = self.params.probability
-            rec = prepare_records(mean[i], cov[i], self.grid, support_sigmas=prob.support_sigmas, truncate=prob.truncate)
-            self._tiles.accumulate(rec, np.array([self._tiles.slot[self._group[int(r)]] for r in robot[i]]))
+            r, i = int(robot[a]), np.arange(a, b)
+            before = self._robots[r].tail
+            if self._store(r, i, t, s, mean, cov):
+                m_i, c_i = mean[i], cov[i]
+                if self.params.kernel == "segment":  # the segments that lead to the new records
+                    m_i, c_i = _appended_segments(before, t[i], m_i, c_i, r, prob.segment_max_gap_s)
+                kernels.append((m_i, c_i, robot[i]))
+        if kernels:  # every record that comes last in its tile: one kernel call for the whole batch
+            m_k, c_k, r_k = (np.concatenate([k[j] for k in kernels]) for j in range(3))
+            rec = prepare_records(m_k, c_k, self.grid, support_sigmas=prob.support_sigmas, truncate=prob.truncate)
+            self._tiles.accumulate(rec, np.array([self._tiles.slot[self._group[int(q)]] for q in r_k]))
         self._cache = None
         return int(idx.size)
 
@@ -250,7 +273,9 @@ class IncrementalMap:
         at_end = m not in self._dirty and m[-1] == r and first > rob.last
         if not at_end:
             self._dirty.add(m)
-        rob.last = max(rob.last, (float(t[i[-1]]), int(s[i[-1]])))
+        key = (float(t[i[-1]]), int(s[i[-1]]))
+        if key > rob.last:
+            rob.last, rob.tail = key, (float(t[i[-1]]), mean[i[-1]], cov[i[-1]])
         return at_end
 
     def _redeal(self) -> None:
@@ -293,15 +318,22 @@ class IncrementalMap:
         return RobotLog(robot, t, np.ascontiguousarray(mean), cov, None, dict(self.metadata))
 
     def _rebuild(self, m: tuple[int, ...]) -> None:
-        """Accumulate group `m`'s tile from its stored records, in the batch order."""
+        """Accumulate group `m`'s tile from its stored records (or their path segments), in the
+        batch order."""
         cols = [self._robots[r].columns() for r in m]
         mean = np.concatenate([c[2] for c in cols])
         cov = np.concatenate([c[3] for c in cols])
         prob = self.params.probability
+        if self.params.kernel == "segment":
+            robot = np.concatenate([np.full(c[0].shape[0], r, dtype=np.int64) for r, c in zip(m, cols, strict=True)])
+            seg = path_segments(mean, cov, robot, np.concatenate([c[0] for c in cols]),
+                                max_gap_s=prob.segment_max_gap_s)
+            mean, cov = seg.mean, seg.cov
         rec = prepare_records(mean, cov, self.grid, support_sigmas=prob.support_sigmas, truncate=prob.truncate)
         self._tiles.rebuild(m, rec)
         for r, c in zip(m, cols, strict=True):
             self._robots[r].last = (float(c[0][-1]), int(c[1][-1]))
+            self._robots[r].tail = (float(c[0][-1]), c[2][-1], c[3][-1])
 
     def score_tiles(self) -> ScoreTiles:
         """The :class:`~swarmtopo.probability.ScoreTiles` of the records held (a copy)."""

@@ -26,6 +26,8 @@ _FLAT: dict[str, tuple[str, str]] = {
     "C": ("probability", "C"),
     "support_sigmas": ("probability", "support_sigmas"),
     "truncate": ("probability", "truncate"),
+    "kernel": ("probability", "kernel"),
+    "segment_max_gap": ("probability", "segment_max_gap_s"),
     "delta_min": ("topology", "delta_min"),
     "delta_max": ("topology", "delta_max"),
     "gvd_method": ("gvd", "method"),
@@ -119,6 +121,17 @@ class BuildParams:
             value = getattr(self, name)
             if not isinstance(value, cls):
                 raise ParameterError(f"{name}: expected a {cls.__name__}, got {type(value).__name__}")
+        if self.score == "paper" and self.probability.kernel == "segment":
+            raise ParameterError(f"kernel: the paper's score is Eq. 2 over the records, expected 'point' with "
+                                 f"score 'paper', got {self.probability.kernel!r}")
+
+    @property
+    def kernel(self) -> str:
+        """The kernel the score integrates: ``probability.kernel``, else ``"segment"`` for the
+        evidence score and ``"point"`` for the paper's (Eq. 2 as the paper writes it)."""
+        if self.probability.kernel is not None:
+            return self.probability.kernel
+        return "point" if self.score == "paper" else "segment"
 
     @classmethod
     def from_flat(cls, mapping: Mapping[str, Any]) -> BuildParams:

@@ -46,14 +46,17 @@ Score tiles and coverage
 score), so that robots can be resampled cheaply (:mod:`swarmtopo.confidence`).
 :func:`coverage_map` gives each cell the probability that, were it free, well-localised records
 would have covered it (a Poisson model of visits; derivation in its docstring).
+:func:`path_segments` turns consecutive records of a robot into records of the path segment
+between them (the evidence score's ``kernel="segment"``).
 
 Modules
 -------
 ``_params`` (:class:`ProbabilityParams`, the option checks), ``_checks`` (input validation),
 ``_bvn`` (the bivariate normal CDF), ``_kernels`` (compiled support boxes, cell blocks and the
 score accumulation), ``_records`` (records checked once, accumulated by subsets), ``_map`` (the
-probability map), ``_tiles`` (per-group score tiles) and ``_coverage`` (the coverage map). The slow, independent reference of the
-score (every cell x every sample, Owen's T) lives with the tests, in
+probability map), ``_tiles`` (per-group score tiles), ``_coverage`` (the coverage map) and
+``_segments`` (path-segment records). The slow, independent reference of the score (every
+cell x every sample, Owen's T) lives with the tests, in
 ``tests/_reference/probability.py``.
 """
 
@@ -69,6 +72,7 @@ from ._map import (
     scaled_probability,
 )
 from ._params import ProbabilityParams
+from ._segments import PathSegments, path_segments
 from ._tiles import ScoreTiles, robot_score_tiles
 
 #: The rescaling methods accepted by :func:`rescale_score` and :func:`probability_map`.
@@ -79,6 +83,7 @@ __all__ = [
     "P_CAP",
     "RESCALE_METHODS",
     "Coverage",
+    "PathSegments",
     "ProbabilityMap",
     "ProbabilityParams",
     "ScoreTiles",
@@ -87,6 +92,7 @@ __all__ = [
     "coverage_map",
     "median_step",
     "occupancy_score",
+    "path_segments",
     "probability_map",
     "rescale_score",
     "scaled_probability",

@@ -18,6 +18,7 @@ from .._validate import check_bool, check_choice, check_number
 __all__ = ["ProbabilityParams", "check_C", "check_quantile", "check_rescale", "check_support"]
 
 _RESCALES: tuple[str, ...] = ("quantile", "max")
+_KERNELS: tuple[str, ...] = ("point", "segment")
 
 
 def check_rescale(value: Any, name: str = "rescale") -> str:
@@ -60,6 +61,16 @@ class ProbabilityParams:
         The quantile in ``(0, 1]`` used by ``rescale="quantile"`` (default 0.95).
     C : float
         Upper end of the rescaled score (default ``ln 10``, so ``p_free`` spans ``[0, 0.9]``).
+    kernel : {"point", "segment"} or None
+        What the score integrates: ``"point"``, one Gaussian per record as in Eq. 2;
+        ``"segment"``, one Gaussian per record for the path segment that led to it from its
+        robot's previous record (:func:`~swarmtopo.probability.path_segments`), so that a
+        well-localised robot's path is not a string of beads. Default (None): the score's own
+        (:attr:`~swarmtopo.pipeline.BuildParams.kernel`: ``"segment"`` for the evidence score,
+        ``"point"`` for the paper's, which is always Eq. 2).
+    segment_max_gap_s : float
+        Records of one robot at most this many seconds apart are joined by a segment (default
+        2.0; the simulator logs every second).
 
     Raises
     ------
@@ -84,6 +95,11 @@ class ProbabilityParams:
     rescale: str = "quantile"
     quantile: float = 0.95
     C: float = math.log(10.0)
+    kernel: str | None = None
+    segment_max_gap_s: float = 2.0
+
+    #: The kernels accepted by ``kernel``.
+    KERNELS: ClassVar[tuple[str, ...]] = _KERNELS
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "support_sigmas", check_support(self.support_sigmas))
@@ -91,3 +107,7 @@ class ProbabilityParams:
         object.__setattr__(self, "rescale", check_rescale(self.rescale))
         object.__setattr__(self, "quantile", check_quantile(self.quantile))
         object.__setattr__(self, "C", check_C(self.C))
+        if self.kernel is not None:
+            object.__setattr__(self, "kernel", check_choice(self.kernel, "kernel", _KERNELS))
+        object.__setattr__(self, "segment_max_gap_s", check_number(self.segment_max_gap_s, "segment_max_gap_s",
+                                                                   low=0.0, low_open=True))
