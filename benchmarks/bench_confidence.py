@@ -25,7 +25,7 @@ from _timing import time_call  # beside this script
 
 from swarmtopo.confidence import ConfidenceParams, bootstrap_features, hidden_obstacles
 from swarmtopo.domain import domain_grid, load_domain
-from swarmtopo.probability import coverage_map, probability_map, rescale_score, robot_score_tiles
+from swarmtopo.probability import coverage_map, path_segments, probability_map, rescale_score, robot_score_tiles
 from swarmtopo.segmentation import segment_obstacles
 from swarmtopo.swarm import SimulationParams, simulate
 from swarmtopo.topology import persistent_homology
@@ -62,6 +62,9 @@ def main() -> None:
         score, seg.state == 0, seg.state == 1, resolution=grid.resolution, sigma_eff_m=cov.sigma_eff_m,
         width_m=params.smallest_obstacle_m, scale=float(scale), C=pmap.C, sigma_p=boot.sigma_p, pi_star=boot.pi_star,
         confidence=params.confidence, risk=params.risk))
+    # the default kernel integrates path segments: as many records, wider (the path's spread)
+    paths = path_segments(log.mean, log.cov, log.robot, log.t, max_gap_s=2.0)
+    seg_tiles, _ = time_call(repeat=r, fn=lambda: robot_score_tiles(paths.mean, paths.cov, paths.robot, grid))
     # opt-in (--thinnest-obstacle): the same scan with bars half the width thick, at 8 orientations
     bars, _ = time_call(repeat=r, fn=lambda: hidden_obstacles(
         score, seg.state == 0, seg.state == 1, resolution=grid.resolution, sigma_eff_m=cov.sigma_eff_m,
@@ -80,6 +83,8 @@ def main() -> None:
     print(f"  {'evidence build':<22s} {evidence:8.3f} s  (the tiles replace the probability map)")
     print(f"  ratio evidence build / paper build: {evidence / paper:.2f}x   (paper build + trust work) / paper "
           f"build: {(paper + trust) / paper:.2f}x   (goal: <= 3x)")
+    print(f"  with the path-segment kernel (the default): score tiles {seg_tiles:.3f} s, evidence build / paper "
+          f"build: {(evidence - t['score tiles'] + seg_tiles) / paper:.2f}x")
     thin = evidence - t["hidden-obstacle scan"] + bars
     print(f"  with the thin-obstacle scan (--thinnest-obstacle {0.5 * params.smallest_obstacle_m:g}): scan {bars:.3f} s, "
           f"evidence build / paper build: {thin / paper:.2f}x")
