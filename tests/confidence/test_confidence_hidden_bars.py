@@ -129,6 +129,9 @@ def test_a_thickness_of_the_width_or_more_tests_the_disc_alone():
 def test_the_thickness_is_checked_and_off_by_default():
     assert ConfidenceParams().thinnest_obstacle_m is None
     assert ConfidenceParams(thinnest_obstacle_m=0.05).thinnest_obstacle_m == 0.05
+    assert ConfidenceParams(smallest_obstacle_m=0.2).obstacle_text == "0.2 m"
+    assert ConfidenceParams(smallest_obstacle_m=0.2, thinnest_obstacle_m=0.1).obstacle_text == "0.2 m (or 0.1 m thick)"
+    assert ConfidenceParams(smallest_obstacle_m=0.2, thinnest_obstacle_m=0.3).obstacle_text == "0.2 m"  # discs only
     with pytest.raises(ParameterError, match="thinnest_obstacle_m"):
         ConfidenceParams(thinnest_obstacle_m=-1.0)
 

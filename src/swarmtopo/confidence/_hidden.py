@@ -310,12 +310,12 @@ def hidden_obstacles(score: np.ndarray, free: np.ndarray, blocked: np.ndarray, *
     sigma_p = check_number(sigma_p, "sigma_p", low=0.0)
     pi_star = check_number(pi_star, "pi_star", low=0.0)
     t = None if thickness_m is None else check_number(thickness_m, "thickness_m", low=0.0, low_open=True)
+    bar_t = t if t is not None and t < w else None  # the bars are tested only when thinner than the disc
     R = 0.5 * w / h
     flank = max(2.0 * sig / h, 2.0)
     rho = dip_ratio(R, R + flank, sig / h)
     disc, ring = disc_kernels(R, R + flank)
-    bars = t is not None and t < w
-    bar_rho = bar_ratio(t / h, 2.0 * R, flank, sig / h) if bars and t is not None else math.nan
+    bar_rho = math.nan if bar_t is None else bar_ratio(bar_t / h, 2.0 * R, flank, sig / h)
     none = np.zeros(sc.shape, dtype=bool)
     none.setflags(write=False)
     nothing = HiddenObstacles(none, 0, 0, rho, 0.0, -math.inf, w, t, bar_rho)
@@ -330,12 +330,12 @@ def hidden_obstacles(score: np.ndarray, free: np.ndarray, blocked: np.ndarray, *
         return nothing
     cells = _covered(centres, disc)
     n_bars = 0
-    if bars and t is not None:
-        g_bar = bar_fraction(t, w, sig)
+    if bar_t is not None:
+        g_bar = bar_fraction(bar_t, w, sig)
         for k in range(BAR_ORIENTATIONS):
             angle = math.pi * k / BAR_ORIENTATIONS
-            inside, around = bar_kernels(t / h, 2.0 * R, flank, angle)
-            rho_k = bar_ratio(t / h, 2.0 * R, flank, sig / h, angle)
+            inside, around = bar_kernels(bar_t / h, 2.0 * R, flank, angle)
+            rho_k = bar_ratio(bar_t / h, 2.0 * R, flank, sig / h, angle)
             at, _, _, _ = _shape_test(sc, fr, occ, inside, around, rho_k, g_bar, z, conf, count)
             n_bars += int(at.sum())
             cells |= _covered(at, inside)

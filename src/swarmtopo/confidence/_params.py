@@ -88,6 +88,14 @@ class ConfidenceParams:
                                                                          "thinnest_obstacle_m", low=0.0, low_open=True))
 
     @property
+    def obstacle_text(self) -> str:
+        """The smallest obstacle in words: ``"0.2 m"``, or ``"0.2 m (or 0.1 m thick)"`` when the
+        thinnest obstacle is thinner than that (the bars are then tested too)."""
+        thin = self.thinnest_obstacle_m
+        bars = f" (or {thin:g} m thick)" if thin is not None and thin < self.smallest_obstacle_m else ""
+        return f"{self.smallest_obstacle_m:g} m{bars}"
+
+    @property
     def risk(self) -> float:
         """The roadmap's risk in use: ``roadmap_risk``, or ``1 - confidence`` when it is None."""
         return round(1.0 - self.confidence, 12) if self.roadmap_risk is None else float(self.roadmap_risk)

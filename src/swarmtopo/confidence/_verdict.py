@@ -315,9 +315,7 @@ def verdict(evidence: Sequence[ObstacleEvidence], unknown: Sequence[RegionLike],
                        f"resolve ({cp.smallest_obstacle_m:g} m): obstacles that small may be blurred away")
         advice.append(_blur_advice(float(blur_fwhm_m or 0.0), cp.smallest_obstacle_m))
     if faint:
-        thin = cp.thinnest_obstacle_m
-        shape = f" (or {thin:g} m thick)" if thin is not None and thin < cp.smallest_obstacle_m else ""
-        reasons.append(f"an obstacle of {cp.smallest_obstacle_m:g} m{shape} in the explored space would be counted with "
+        reasons.append(f"an obstacle of {cp.obstacle_text} in the explored space would be counted with "
                        f"probability {detection:.2f} < {cp.confidence:g}: its hole would be too shallow against "
                        f"the noise, so one may be missed")
         if not blurred:

@@ -240,15 +240,9 @@ def evidence_assessment(boot: FeatureBootstrap, seg: Segmentation, coverage: Cov
         free_m2 = float(np.count_nonzero(seg.state == 0)) * grid.resolution ** 2
         reason += (f"; the roadmap keeps out of {model['hidden_obstacle_m2']:.3g} m^2 "
                    f"({100.0 * model['hidden_obstacle_m2'] / free_m2:.0f} % of the free space), where an obstacle of "
-                   f"{cp.smallest_obstacle_m:g} m{_thin(cp.thinnest_obstacle_m, cp.smallest_obstacle_m)} could be hidden "
-                   "without being counted")
+                   f"{cp.obstacle_text} could be hidden without being counted")
     return Assessment(v.distribution, v.confidence, v.verdict, reason, v.advice, obstacles,
                       tuple(u.to_dict() for u in seg.unknown_regions), model)
-
-
-def _thin(thickness_m: float | None, width_m: float) -> str:
-    """`` (or one 0.1 m thick)`` when the scan also tested bars, else nothing."""
-    return f" (or one {thickness_m:g} m thick)" if thickness_m is not None and thickness_m < width_m else ""
 
 
 def not_assessed(labels: np.ndarray, grid: Grid, source: str) -> Assessment:

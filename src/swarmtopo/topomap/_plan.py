@@ -310,7 +310,7 @@ def attach_ends(field: ClearanceField, free: FreeSpace, roadmap: Roadmap, start:
             leads[name] = lead
     es, eg = leads["start"][-1], leads["goal"][-1]
     if space.component[es] != space.component[eg]:
-        within = "" if safe is None else f" more than {margin:.3g} m (the map's positional uncertainty) from the obstacles"
+        within = f" more than {margin:.3g} m (the map's positional uncertainty) from the obstacles" if margin > 0 else ""
         raise PlanningError(f"goal ({g[0]:g}, {g[1]:g}) is unreachable from start ({s[0]:g}, {s[1]:g}): they lie in "
                             f"different connected parts of the free space{within}")
     for name, c, p in (("start", es, s), ("goal", eg, g)):

@@ -150,6 +150,13 @@ def follow(pred: np.ndarray, cell: int) -> list[int]:
     return path
 
 
+def _steeper(cur: int, free: FreeSpace, clearance: np.ndarray) -> int | None:
+    """The clearest cell one move from `cur` that is strictly clearer than it (None if none)."""
+    nb = free.moves(cur)
+    better = nb[clearance[nb] > clearance[cur]]
+    return int(better[np.argmax(clearance[better])]) if better.size else None
+
+
 def retract(cell: int, free: FreeSpace, roadmap: Roadmap, clearance: np.ndarray) -> list[int]:
     """Steepest clearance ascent from `cell` until a roadmap cell is stepped on."""
     path = [cell]
@@ -160,10 +167,10 @@ def retract(cell: int, free: FreeSpace, roadmap: Roadmap, clearance: np.ndarray)
         if hits.size:
             path.append(int(hits[np.argmax(clearance[hits])]))
             return path
-        better = nb[clearance[nb] > clearance[cur]]
-        if better.size == 0:
+        step = _steeper(cur, free, clearance)
+        if step is None:
             return path[:-1] + follow(roadmap.pred, cur)
-        cur = int(better[np.argmax(clearance[better])])
+        cur = step
         path.append(cur)
     return path
 
@@ -201,14 +208,11 @@ def lead_in(cell: int, free: FreeSpace, safe: np.ndarray, clearance: np.ndarray)
     True
     """
     path = [cell]
-    cur = cell
-    while not safe[cur]:
-        nb = free.moves(cur)
-        better = nb[clearance[nb] > clearance[cur]]
-        if better.size == 0:
+    while not safe[path[-1]]:
+        step = _steeper(path[-1], free, clearance)
+        if step is None:
             return None
-        cur = int(better[np.argmax(clearance[better])])
-        path.append(cur)
+        path.append(step)
     return path
 
 

@@ -314,11 +314,10 @@ class TopoMap:
             raise ParameterError(f"min_clearance: expected a non-negative number of metres, got {min_clearance!r}")
         roadmap = self._roadmap(mc)
         unknown = self.unknown
-        safe = self._safe_space()
         return plan_paths(self.clearance, self._free_space(), roadmap, self.rays, start, goal, k=k,
                           clearance_weight=clearance_weight, connect=connect, max_candidates=max_candidates,
                           unknown=unknown if unknown.any() else None, robot_radius=self.robot_radius,
-                          safe=None if safe is self._free_space() else safe, margin=self.margin)
+                          safe=self._safe_space(), margin=self.margin)
 
     # ------------------------------------------------------------------ output
 
