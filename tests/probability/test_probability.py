@@ -131,7 +131,8 @@ def test_bvn_cdf_limits_and_rank_one():
 # rectangle probabilities
 # ------------------------------------------------------------------------------------------
 
-RHOS = [-0.99, -0.925, -0.5, 0.0, 0.3, 0.8, 0.94, 0.95]  # incl. the 0.925 branch switch
+# incl. the branch switch: the tetrachoric series below 0.925, then Genz's asymptotic form
+RHOS = [-0.99, -0.925, -0.79, -0.5, 0.0, 0.02, 0.3, 0.8, 0.924, 0.94, 0.95]
 SIGMAS = {"tiny": (0.0007, 0.0012), "cell": (0.013, 0.021), "large": (0.15, 0.09)}
 
 

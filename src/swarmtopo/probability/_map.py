@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..grid import Grid
 from ._checks import as_float_array, check_grid, check_progress, check_score, sample_parameters
-from ._kernels import _single_block, _support_boxes
+from ._kernels import SERIES_RHO, _single_block, _support_boxes
 from ._params import ProbabilityParams, check_C, check_quantile, check_rescale, check_support
 from ._records import accumulate_score, prepare_records
 
@@ -113,7 +113,7 @@ def cell_probabilities(
     iy0, iy1, ix0, ix1 = (int(t) for t in boxes[0])
     if iy0 > iy1:
         return 0, 0, np.zeros((0, 0), dtype=np.float64)
-    blk = _single_block(mx[0], my[0], sx[0], sy[0], rho[0], xe, ye, ix0, ix1, iy0, iy1)
+    blk = _single_block(mx[0], my[0], sx[0], sy[0], rho[0], xe, ye, ix0, ix1, iy0, iy1, SERIES_RHO)
     return iy0, ix0, blk
 
 

@@ -15,9 +15,10 @@ import numba
 import numpy as np
 
 from .._validate import check_bool
+from ..errors import ParameterError
 from ..grid import Grid
 from ._checks import check_grid, sample_parameters
-from ._kernels import BAND_ROWS, MIN_MASS, _grid_mass, _support_boxes, _tile_kernel
+from ._kernels import BAND_ROWS, MIN_MASS, SERIES_RHO, _grid_mass, _support_boxes, _tile_kernel
 from ._params import check_support
 
 __all__ = ["PreparedRecords", "accumulate_score", "accumulate_tiles", "prepare_records"]
@@ -75,28 +76,42 @@ def prepare_records(
     return PreparedRecords(grid, mx, my, sx, sy, rho, boxes, weight, xe, ye)
 
 
-def accumulate_score(rec: PreparedRecords, index: np.ndarray, score: np.ndarray) -> None:
+def _series_rho(series_rho: float) -> float:
+    if not 0.0 <= series_rho <= SERIES_RHO:
+        raise ParameterError(f"series_rho: expected a value in [0, {SERIES_RHO}], got {series_rho}")
+    return float(series_rho)
+
+
+def accumulate_score(rec: PreparedRecords, index: np.ndarray, score: np.ndarray, *,
+                     series_rho: float = SERIES_RHO) -> None:
     """Add the Eq. 2 terms of the records ``rec[index]`` (in that order) to `score` in place.
 
-    `score` is a C-contiguous (ny, nx) float64 array (a tile of a stack is fine).
+    `score` is a C-contiguous (ny, nx) float64 array (a tile of a stack is fine). Correlations
+    ``|rho|`` below `series_rho` (at most the default, :data:`~._kernels.SERIES_RHO`) use the
+    tetrachoric series, the others Gauss-Legendre; 0 gives the Gauss-Legendre rule alone (the
+    kernel of version 0.8, which the benchmarks time as the baseline).
     """
+    sr = _series_rho(series_rho)
     if index.size == 0:
         return
     nslots = max(1, int(numba.get_num_threads()))
     i = np.asarray(index, dtype=np.int64)
     one = np.zeros(i.size, dtype=np.int64)  # a single tile: the score itself
     _tile_kernel(rec.mx[i], rec.my[i], rec.sx[i], rec.sy[i], rec.rho[i], rec.weight[i], rec.boxes[i], one,
-                 rec.xe, rec.ye, score.reshape(1, *score.shape), BAND_ROWS, nslots)
+                 rec.xe, rec.ye, score.reshape(1, *score.shape), BAND_ROWS, nslots, sr)
 
 
-def accumulate_tiles(rec: PreparedRecords, group: np.ndarray, tiles: np.ndarray) -> None:
+def accumulate_tiles(rec: PreparedRecords, group: np.ndarray, tiles: np.ndarray, *,
+                     series_rho: float = SERIES_RHO) -> None:
     """Add the Eq. 2 terms of every record ``k`` to ``tiles[group[k]]`` in place, in record order.
 
     `tiles` is a C-contiguous (G, ny, nx) float64 array and `group` (K,) int64 in ``[0, G)``; each
-    tile is bitwise what :func:`accumulate_score` of its group's records alone would give.
+    tile is bitwise what :func:`accumulate_score` of its group's records alone would give (with
+    the same `series_rho`).
     """
+    sr = _series_rho(series_rho)
     if rec.mx.shape[0] == 0:
         return
     nslots = max(1, int(numba.get_num_threads()))
     _tile_kernel(rec.mx, rec.my, rec.sx, rec.sy, rec.rho, rec.weight, rec.boxes,
-                 np.ascontiguousarray(group, dtype=np.int64), rec.xe, rec.ye, tiles, BAND_ROWS, nslots)
+                 np.ascontiguousarray(group, dtype=np.int64), rec.xe, rec.ye, tiles, BAND_ROWS, nslots, sr)
