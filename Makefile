@@ -62,7 +62,7 @@ bench: $(STAMP)
 reproduce: $(STAMP)
 	$(BIN)/python scripts/reproduction_table.py --seeds 1000:1025
 	$(BIN)/python scripts/reproduce.py --seeds 1000:1005 --readme README.md
-	$(BIN)/python scripts/regimes.py --seeds 11000:11200 -o out/regimes
+	$(BIN)/python scripts/regimes.py --seeds 12000:12200 -o out/regimes
 
 clean:
 	rm -rf out .pytest_cache
