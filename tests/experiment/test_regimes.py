@@ -129,11 +129,12 @@ def test_bad_sweep_fields_name_the_field(change, pattern):
 # --------------------------------------------------------------------------- the report's groups
 
 
-def _row(robots, correct, verdict, *, paper=False, iou=0.9, cells=0, points=0, error="", planned=1.0):
+def _row(robots, correct, verdict, *, paper=False, iou=0.9, cells=0, points=0, error="", planned=1.0,
+         duration=160.0, speed=0.2):
     row = dict.fromkeys(RUN_COLUMNS)
     row.update(robots=robots, count_correct=correct, verdict=verdict, paper_like=paper, mean_iou=iou,
                agvd_cells_in_obstacles=cells, planning_points_in_obstacles=points, error=error,
-               planning_success=planned)
+               planning_success=planned, duration_s=duration, speed_m_s=speed)
     return row
 
 
@@ -143,7 +144,8 @@ def test_regime_groups_count_rate_and_interval_per_group():
             + [_row(4, True, "uncertain", iou=0.6, planned=0.5),
                _row(4, False, "", error="TopologyError: x", iou=math.nan, planned=math.nan)])
     g = {x["group"]: x for x in regime_groups(rows)}
-    assert list(g) == ["all runs", "paper-like coverage", "below paper-like coverage", "4 robots", "50 robots"]
+    assert list(g) == ["all runs", "paper-like coverage", "below paper-like coverage",
+                       "paper-like, paths <= 32 m per robot", "paper-like, longer paths", "4 robots", "50 robots"]
     a = g["all runs"]
     assert (a["runs"], a["errors"], a["correct"], a["confident_wrong"], a["uncertain"], a["confident"]) == (
         12, 1, 7, 1, 4, 7)
@@ -154,6 +156,8 @@ def test_regime_groups_count_rate_and_interval_per_group():
     p = g["paper-like coverage"]
     assert (p["runs"], p["correct"], p["confident_wrong"]) == (7, 6, 1)
     assert g["4 robots"]["runs"] == 5 and g["4 robots"]["confident"] == 0
+    # every paper-like row here drives the paper's 160 s x 0.2 m/s = 32 m: all in the short-path group
+    assert g["paper-like, paths <= 32 m per robot"]["runs"] == 7 and g["paper-like, longer paths"]["runs"] == 0
     # the failed run has no planning figure: the mean is over the other four
     assert g["4 robots"]["planning_success"] == pytest.approx((3 * 0.2 + 0.5) / 4) and g["4 robots"]["planning_runs"] == 4
     assert a["planning_success"] == pytest.approx((7 * 1.0 + 3 * 0.2 + 0.5) / 11)
@@ -165,6 +169,21 @@ def test_regime_groups_count_rate_and_interval_per_group():
 
 def test_paper_like_coverage_is_the_papers_robot_metres_per_square_metre():
     assert PAPER_LIKE_COVERAGE == 400.0
+
+
+def test_paper_like_runs_split_by_each_robots_path():
+    """The split is by duration x speed against 32 m (the paper's 160 s at 0.2 m/s), boundary
+    included; the runs below paper-like coverage are in neither part."""
+    rows = [_row(300, True, "confident", paper=True, duration=160.0, speed=0.2),   # 32 m: the paper's
+            _row(300, True, "confident", paper=True, duration=80.0, speed=0.1),    # 8 m
+            _row(10, False, "uncertain", paper=True, duration=1600.0, speed=0.1),  # 160 m
+            _row(25, True, "uncertain", paper=True, duration=400.0, speed=0.2),    # 80 m
+            _row(4, False, "uncertain", paper=False, duration=80.0, speed=0.1)]
+    g = {x["group"]: x for x in regime_groups(rows)}
+    short, longer = g["paper-like, paths <= 32 m per robot"], g["paper-like, longer paths"]
+    assert (short["runs"], short["correct"], short["confident"]) == (2, 2, 2)
+    assert (longer["runs"], longer["correct"], longer["uncertain"]) == (2, 1, 2)
+    assert short["runs"] + longer["runs"] == g["paper-like coverage"]["runs"]
 
 
 def _fake_run(spec: RunSpec) -> dict:

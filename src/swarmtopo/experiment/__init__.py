@@ -50,7 +50,8 @@ A ``per-seed`` experiment's ``summary.csv`` and ``results.md`` hold the regime r
 right, confident and wrong, uncertain and confident, each with its Wilson 95 % interval
 (:func:`wilson_interval`); the mean IoU where the number is right; and the roadmap cells and
 planned-path points inside true obstacles; over all runs, the runs of paper-like coverage
-(:data:`PAPER_LIKE_COVERAGE` robot-metres per m^2 of free area or more) and per robot count.
+(:data:`PAPER_LIKE_COVERAGE` robot-metres per m^2 of free area or more), those split by each
+robot's path (at most :data:`PAPER_ROBOT_PATH_M`, the paper's drift, or longer) and per robot count.
 
 Unknown keys, missing fields and values of the wrong type raise
 :class:`~swarmtopo.errors.ParameterError` naming the file and the field.
@@ -66,7 +67,7 @@ from ._aggregate import aggregate, shortest_durations
 from ._model import RANDOM_DOMAIN, RUN_COLUMNS, TIMING_COLUMNS, Experiment, RunSpec
 from ._pool import ExperimentResult, Progress, available_cores, run_experiment
 from ._random_domain import OBSTACLE_KINDS, free_area, random_domain
-from ._regimes import PAPER_LIKE_COVERAGE, coverage, regime_groups
+from ._regimes import PAPER_LIKE_COVERAGE, PAPER_ROBOT_PATH_M, coverage, regime_groups
 from ._schema import experiment_path, list_experiments, load_experiment, parse_experiment, parse_seeds
 from ._stats import wilson_interval
 from ._tables import markdown_table, regime_table, write_results
@@ -75,6 +76,7 @@ from ._worker import run_domain, run_one
 __all__ = [
     "OBSTACLE_KINDS",
     "PAPER_LIKE_COVERAGE",
+    "PAPER_ROBOT_PATH_M",
     "RANDOM_DOMAIN",
     "RUN_COLUMNS",
     "TIMING_COLUMNS",

@@ -11,7 +11,11 @@ seeds or the lists' order of runs.
 The **coverage** of a run is the path the swarm travels per unit of free area,
 ``robots * duration * speed / free_area`` in robot-metres per m^2. The paper's simulations (50
 robots for 160 s at 0.2 m/s on 2 m x 2 m domains) have 400 robot-m/m^2 before subtracting the
-obstacles; a run with at least :data:`PAPER_LIKE_COVERAGE` is *paper-like*.
+obstacles; a run with at least :data:`PAPER_LIKE_COVERAGE` is *paper-like*. Coverage counts
+robot-metres, not their quality: the odometry drifts per metre a robot travels, so ten robots for
+1,600 s have the coverage of 100 robots for 160 s and ten times the drift of each. The report
+splits the paper-like runs by the path of each robot, ``duration * speed``: at most
+:data:`PAPER_ROBOT_PATH_M` (the paper's 160 s at 0.2 m/s: its drift) or longer.
 """
 
 from __future__ import annotations
@@ -25,11 +29,13 @@ import numpy as np
 
 from ._stats import wilson_interval
 
-__all__ = ["PAPER_LIKE_COVERAGE", "REGIME_GROUP_KEYS", "allowed_combinations", "coverage", "draw_regime",
+__all__ = ["PAPER_LIKE_COVERAGE", "PAPER_ROBOT_PATH_M", "REGIME_GROUP_KEYS", "allowed_combinations", "coverage", "draw_regime",
            "regime_groups", "seed_streams"]
 
 #: Robot-metres per m^2 of free area of the paper's simulations: 50 robots x 160 s x 0.2 m/s / 4 m^2.
 PAPER_LIKE_COVERAGE = 50 * 160 * 0.2 / 4.0
+#: Metres one robot of the paper's simulations travels (160 s x 0.2 m/s), which sets its drift.
+PAPER_ROBOT_PATH_M = 160 * 0.2
 #: The rates of a group of the regime report, each with its count and Wilson 95 % interval.
 _RATES = ("correct", "confident_wrong", "uncertain", "confident")
 #: The columns of a group of the regime report (``summary.csv``).
@@ -135,7 +141,9 @@ def _group(name: str, rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 def regime_groups(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """The groups of the regime report: all runs, paper-like coverage or not, each robot count.
+    """The groups of the regime report: all runs, paper-like coverage or not, the paper-like runs
+    whose robots travel at most :data:`PAPER_ROBOT_PATH_M` each (``duration_s * speed_m_s``: the
+    paper's drift) and those whose robots travel farther, then each robot count.
 
     Each group (keys :data:`REGIME_GROUP_KEYS`) has, for ``correct`` (the number of obstacles
     is right), ``confident_wrong`` (verdict ``confident`` and the number wrong), ``uncertain``
@@ -149,6 +157,7 @@ def regime_groups(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
     Examples
     --------
     >>> rows = [{"count_correct": True, "verdict": "confident", "robots": 50, "paper_like": True,
+    ...          "duration_s": 160.0, "speed_m_s": 0.2,
     ...          "mean_iou": 0.9, "agvd_cells_in_obstacles": 0, "planning_points_in_obstacles": 0},
     ...         {"count_correct": False, "verdict": "confident", "robots": 4, "paper_like": False,
     ...          "mean_iou": 0.2, "agvd_cells_in_obstacles": 3, "planning_points_in_obstacles": 1}]
@@ -157,14 +166,21 @@ def regime_groups(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
     all runs 2 1 1 3
     paper-like coverage 1 1 0 0
     below paper-like coverage 1 0 1 3
+    paper-like, paths <= 32 m per robot 1 1 0 0
+    paper-like, longer paths 0 0 0 0
     4 robots 1 0 1 3
     50 robots 1 1 0 0
     """
     rows = list(rows)
     paper = [r for r in rows if _true(r.get("paper_like"))]
     below = [r for r in rows if not _true(r.get("paper_like"))]
+    short = [r for r in paper if _number(r.get("duration_s")) * _number(r.get("speed_m_s"))
+             <= PAPER_ROBOT_PATH_M * (1 + 1e-9)]
+    longer = [r for r in paper if not any(r is x for x in short)]
     groups = [_group("all runs", rows), _group("paper-like coverage", paper),
-              _group("below paper-like coverage", below)]
+              _group("below paper-like coverage", below),
+              _group(f"paper-like, paths <= {PAPER_ROBOT_PATH_M:g} m per robot", short),
+              _group("paper-like, longer paths", longer)]
     counts = sorted({int(_number(r.get("robots"))) for r in rows if math.isfinite(_number(r.get("robots")))})
     for n in counts:
         groups.append(_group(f"{n} robots", [r for r in rows if _number(r.get("robots")) == n]))

@@ -13,7 +13,7 @@ from .._io import atomic_write
 from ..plot import write_success_figure
 from ._aggregate import GROUP_KEYS, shortest_durations
 from ._model import RUN_COLUMNS, Experiment
-from ._regimes import PAPER_LIKE_COVERAGE, REGIME_GROUP_KEYS
+from ._regimes import PAPER_LIKE_COVERAGE, PAPER_ROBOT_PATH_M, REGIME_GROUP_KEYS
 
 __all__ = ["markdown_table", "regime_table", "write_results"]
 
@@ -76,7 +76,8 @@ _REGIME_LEGEND = (
     "runs of the fraction of random start/goal pairs in true free space that planned on the roadmap (it "
     "refuses a start or goal in unknown space). *Coverage*: robots x duration x "
     f"speed per m^2 of free area; paper-like: at least {PAPER_LIKE_COVERAGE:g} robot-m/m^2 (50 robots "
-    "x 160 s x 0.2 m/s per 4 m^2). A run that failed with an error counts as wrong.")
+    "x 160 s x 0.2 m/s per 4 m^2); *paths per robot*: duration x speed, against the paper's "
+    f"{PAPER_ROBOT_PATH_M:g} m (the odometry drifts per metre). A run that failed with an error counts as wrong.")
 
 
 def _rate_cell(g: Mapping[str, Any], key: str) -> str:
