@@ -14,7 +14,7 @@ from scipy import ndimage
 
 from _reference.flag_complex import flag_complex_persistence
 from swarmtopo.errors import ParameterError
-from swarmtopo.topology import NEVER_ENTERS, filtration_values, persistent_homology
+from swarmtopo.topology import NEVER_ENTERS, filtration_values, h1_death_cells, persistent_homology
 
 CROSS = ndimage.generate_binary_structure(2, 1)
 LEVELS = [0.0, 0.05, 0.0999, 0.1, 0.3, 0.5, 0.7, 0.9, 0.9001, 1.0]
@@ -119,3 +119,31 @@ def test_death_cell_of_each_hole_lies_inside_that_hole():
 def test_locations_must_be_a_bool():
     with pytest.raises(ParameterError, match="locations: expected true or false"):
         persistent_homology(np.ones((3, 3)), locations=1)
+
+
+@settings(max_examples=60, deadline=None)
+@given(arrays(np.float64, st.tuples(st.integers(1, 12), st.integers(1, 12)), elements=st.sampled_from(LEVELS)),
+       st.sampled_from([(0.1, 0.9), (0.0, 1.0), (0.3, 0.7)]))
+def test_h1_death_cells_are_the_located_barcodes_h1_bars_in_its_order(p, deltas):
+    """Reference: the Bar objects of ``persistent_homology(..., locations=True)``, bar for bar."""
+    lo, hi = deltas
+    bc = persistent_homology(p, delta_min=lo, delta_max=hi, locations=True)
+    ref = [b for b in bc.in_dim(1) if b.death_cell is not None]
+    cells, pers = h1_death_cells(p, delta_min=lo, delta_max=hi)
+    assert cells.shape == (len(ref), 2) and pers.shape == (len(ref),)
+    assert cells.tolist() == [list(map(float, b.death_cell)) for b in ref]
+    assert pers.tolist() == [(hi if b.death is None else min(b.death, hi)) - b.birth for b in ref]
+    assert np.all(pers >= 0.0)  # an arrow born at delta_max lives for 0
+
+
+def test_h1_death_cells_of_a_random_map_and_of_an_empty_complex():
+    p = np.random.default_rng(5).random((60, 70))
+    bc = persistent_homology(p, locations=True)
+    ref = [b for b in bc.in_dim(1) if b.death_cell is not None]
+    cells, pers = h1_death_cells(p)
+    assert len(ref) > 50 and cells.tolist() == [list(map(float, b.death_cell)) for b in ref]
+    assert pers.tolist() == [min(0.9 if b.death is None else b.death, 0.9) - b.birth for b in ref]
+    empty_cells, empty_pers = h1_death_cells(np.zeros((4, 4)))  # nothing enters before delta_max
+    assert empty_cells.shape == (0, 2) and empty_pers.shape == (0,)
+    with pytest.raises(ParameterError, match="delta"):
+        h1_death_cells(p, delta_min=0.9, delta_max=0.1)

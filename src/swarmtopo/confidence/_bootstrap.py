@@ -75,7 +75,7 @@ from ..topology import (
     Feature,
     feature_threshold,
     filtration_values,
-    persistent_homology,
+    h1_death_cells,
     significance_threshold,
     significant_features,
 )
@@ -245,21 +245,12 @@ def _check_inputs(tiles: ScoreTiles | np.ndarray, p_free: np.ndarray, barcode: B
     return np.ascontiguousarray(t), p
 
 
-def _h1_bars(bc: Barcode) -> tuple[np.ndarray, np.ndarray]:
-    """(n, 2) float death cells and (n,) clipped persistences of a located barcode's H1 bars."""
-    bars = [b for b in bc.in_dim(1) if b.death_cell is not None]
-    cells = np.array([b.death_cell for b in bars], dtype=np.float64).reshape(-1, 2)
-    pers = np.array([(bc.delta_max if b.death is None else min(b.death, bc.delta_max)) - b.birth for b in bars])
-    return cells, pers
-
-
 def _resample(tiles: np.ndarray, w: np.ndarray, barcode: Barcode, opts: ProbabilityParams
               ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
     """One bootstrap replicate with group weights `w`: ``p*`` and its H1 bars (death cells, persistences)."""
     s = np.tensordot(w, tiles, axes=1)
     p, _ = rescale_score(s, method=opts.rescale, C=opts.C, quantile=opts.quantile)
-    bc = persistent_homology(p, delta_min=barcode.delta_min, delta_max=barcode.delta_max, locations=True)
-    return p, _h1_bars(bc)
+    return p, h1_death_cells(p, delta_min=barcode.delta_min, delta_max=barcode.delta_max)
 
 
 def _replicates(tiles: np.ndarray, barcode: Barcode, opts: ProbabilityParams, cp: ConfidenceParams,
@@ -273,7 +264,7 @@ def _replicates(tiles: np.ndarray, barcode: Barcode, opts: ProbabilityParams, cp
         for w in weights:
             yield _resample(tiles, w, barcode, opts)
         return
-    with ThreadPoolExecutor(max_workers=n_threads) as pool:  # cripser and numpy release the GIL
+    with ThreadPoolExecutor(max_workers=n_threads) as pool:  # numpy releases the GIL; cripser 0.0.37 holds it (measured)
         for start in range(0, len(weights), 2 * n_threads):  # bounded memory: 2 replicates per thread
             yield from pool.map(lambda w: _resample(tiles, w, barcode, opts), weights[start:start + 2 * n_threads])
 

@@ -65,6 +65,8 @@ Locations and significant features
 ----------------------------------
 ``persistent_homology(..., locations=True)`` also gives every bar the cells ``(iy, ix)`` that
 create and kill it (cripser's ``location="yes"``); the death cell of an H1 bar lies in its hole.
+:func:`h1_death_cells` gives the H1 bars' death cells and persistences as arrays, without the
+:class:`Bar` objects (the bootstrap's resamples).
 :func:`significant_features` turns the H1 bars into :class:`Feature` objects with persistence
 ``min(death, delta_max) - birth`` and the significance rule ``persistence > pi*``, ``pi* = z
 sqrt(2) sigma_p`` (:func:`significance_threshold`), which counts obstacles that the blur closes
@@ -74,7 +76,7 @@ Modules
 -------
 ``_params`` (:class:`TopologyParams` and its checks), ``_filtration`` (cell and entry values, the
 obstacle mask), ``_barcode`` (:class:`Bar`, :class:`Barcode` and their assembly from raw pairs),
-``_persistence`` (the cubical backends and :func:`persistent_homology`) and ``_features``
+``_persistence`` (the cubical backends, :func:`persistent_homology` and :func:`h1_death_cells`) and ``_features``
 (:class:`Feature`, :func:`significant_features`).
 """
 
@@ -82,7 +84,7 @@ from ._barcode import Bar, Barcode
 from ._features import FINITE_SIGMA_FACTOR, Feature, feature_threshold, significance_threshold, significant_features
 from ._filtration import NEVER_ENTERS, cell_values, filtration_values, obstacle_mask
 from ._params import TopologyParams
-from ._persistence import persistent_homology
+from ._persistence import h1_death_cells, persistent_homology
 
 #: Cubical backends accepted by :func:`persistent_homology`.
 BACKENDS: tuple[str, ...] = TopologyParams.BACKENDS
@@ -98,6 +100,7 @@ __all__ = [
     "TopologyParams",
     "cell_values",
     "filtration_values",
+    "h1_death_cells",
     "obstacle_mask",
     "persistent_homology",
     "significance_threshold",

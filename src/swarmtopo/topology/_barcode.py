@@ -130,6 +130,30 @@ def _cell_tuples(cells: np.ndarray) -> list[tuple[int, int] | None]:
     return [None if a < 0 or b < 0 else (a, b) for a, b in cells.tolist()]
 
 
+def _clip_pairs(dims: np.ndarray, births: np.ndarray, deaths: np.ndarray, *, delta_min: float, delta_max: float,
+               cells: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The bars of raw library pairs as arrays, clipped and in the barcode's order.
+
+    Returns ``(dims, births, deaths, arrow, cells)``: int64, float64 (clipped to ``delta_min``),
+    float64 (raw: above ``delta_max`` for an arrow), bool and (n, 4) int64 cells (all -1 without
+    `cells`), sorted by dimension, birth, then death (arrows last). :func:`_make_barcode` makes its
+    bars from them; the bootstrap's resamples read them without building the bars.
+    """
+    dims = np.asarray(dims).astype(np.int64, copy=False).ravel()
+    births = np.asarray(births, dtype=np.float64).ravel()
+    deaths = np.asarray(deaths, dtype=np.float64).ravel()
+    loc = np.full((dims.size, 4), -1, dtype=np.int64) if cells is None else np.asarray(cells, dtype=np.int64)
+    keep = (dims <= 1) & (births <= delta_max) & (births != deaths)
+    dims, births, deaths, loc = dims[keep], np.maximum(births[keep], delta_min), deaths[keep], loc[keep]
+    arrow = deaths > delta_max  # includes +inf and DBL_MAX (essential) and NEVER_ENTERS
+    # after clipping the birth to delta_min a bar that died before delta_min has become empty
+    keep = arrow | (deaths > births)
+    dims, births, deaths, arrow, loc = dims[keep], births[keep], deaths[keep], arrow[keep], loc[keep]
+    death_key = np.where(arrow, np.inf, deaths)
+    order = np.lexsort((death_key, births, dims))
+    return dims[order], births[order], deaths[order], arrow[order], loc[order]
+
+
 def _make_barcode(
     dims: np.ndarray,
     births: np.ndarray,
@@ -145,19 +169,8 @@ def _make_barcode(
     `cells`, when given, is (n, 4) int64 ``(birth iy, birth ix, death iy, death ix)`` of each raw
     pair (negative where a pair has no such cell); the bars then carry them.
     """
-    dims = np.asarray(dims).astype(np.int64, copy=False).ravel()
-    births = np.asarray(births, dtype=np.float64).ravel()
-    deaths = np.asarray(deaths, dtype=np.float64).ravel()
-    loc = np.full((dims.size, 4), -1, dtype=np.int64) if cells is None else np.asarray(cells, dtype=np.int64)
-    keep = (dims <= 1) & (births <= delta_max) & (births != deaths)
-    dims, births, deaths, loc = dims[keep], np.maximum(births[keep], delta_min), deaths[keep], loc[keep]
-    arrow = deaths > delta_max  # includes +inf and DBL_MAX (essential) and NEVER_ENTERS
-    # after clipping the birth to delta_min a bar that died before delta_min has become empty
-    keep = arrow | (deaths > births)
-    dims, births, deaths, arrow, loc = dims[keep], births[keep], deaths[keep], arrow[keep], loc[keep]
-    death_key = np.where(arrow, np.inf, deaths)
-    order = np.lexsort((death_key, births, dims))
-    dims, births, deaths, arrow, loc = dims[order], births[order], deaths[order], arrow[order], loc[order]
+    dims, births, deaths, arrow, loc = _clip_pairs(dims, births, deaths, delta_min=delta_min, delta_max=delta_max,
+                                                  cells=cells)
     death_obj = deaths.astype(object)
     death_obj[arrow] = None
     if cells is None:

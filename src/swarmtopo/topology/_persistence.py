@@ -13,11 +13,11 @@ import numpy as np
 
 from .._validate import check_bool, check_int
 from ..errors import ParameterError, TopologyError
-from ._barcode import Barcode, _make_barcode
+from ._barcode import Barcode, _clip_pairs, _make_barcode
 from ._filtration import cell_values, entry_values
 from ._params import TopologyParams, check_backend, check_delta_range
 
-__all__ = ["intervals_by_dimension", "persistent_homology"]
+__all__ = ["h1_death_cells", "intervals_by_dimension", "persistent_homology"]
 
 
 Pairs = tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -148,6 +148,49 @@ def persistent_homology(
     else:
         dims, births, deaths = _pairs_gudhi(values)
     return _make_barcode(dims, births, deaths, f=f, delta_min=lo, delta_max=hi)
+
+
+def h1_death_cells(p_free: np.ndarray, *, delta_min: float = TopologyParams.delta_min,
+                   delta_max: float = TopologyParams.delta_max, n_threads: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """The H1 bars of :func:`persistent_homology` (``locations=True``, cripser) as two arrays.
+
+    The bootstrap computes a barcode per resample and reads only where each H1 bar dies and how
+    long it lives; this gives those without building the :class:`Barcode` (its hundreds of
+    :class:`Bar` objects cost as much as cripser on a 200 x 200 map).
+
+    Parameters
+    ----------
+    p_free : ndarray, shape (ny, nx), float
+        As :func:`persistent_homology`.
+    delta_min, delta_max, n_threads : keyword-only
+        As :func:`persistent_homology`.
+
+    Returns
+    -------
+    cells : (n, 2) ndarray of float64
+        ``(iy, ix)`` death cells of the H1 bars that have one.
+    persistence : (n,) ndarray of float64
+        Their persistences, the death clipped at ``delta_max`` (``delta`` units).
+
+    Both in the barcode's order: ``[b for b in bc.in_dim(1) if b.death_cell is not None]``.
+
+    Examples
+    --------
+    >>> ring = np.full((5, 5), 0.9); ring[2, 2] = 0.0
+    >>> cells, pers = h1_death_cells(ring)
+    >>> cells.tolist(), pers.round(3).tolist()
+    ([[2.0, 2.0]], [0.8])
+    """
+    n_threads = check_int(n_threads, "n_threads", low=1)
+    lo, hi = check_delta_range(delta_min, delta_max)
+    f = cell_values(p_free)
+    values = entry_values(f, lo, hi)
+    if not np.any(values <= hi):  # empty complex: no bars at all
+        return np.zeros((0, 2)), np.zeros(0)
+    (dims, births, deaths), raw = _located_pairs_cripser(values, n_threads)
+    dims, births, deaths, _, loc = _clip_pairs(dims, births, deaths, delta_min=lo, delta_max=hi, cells=raw)
+    keep = (dims == 1) & (loc[:, 2] >= 0) & (loc[:, 3] >= 0)
+    return loc[keep, 2:].astype(np.float64), np.minimum(deaths[keep], hi) - births[keep]
 
 
 def _located_barcode(values: np.ndarray, f: np.ndarray, lo: float, hi: float, *, backend: str,
