@@ -26,7 +26,8 @@ from swarmtopo.grid import Grid
 from swarmtopo.probability import rescale_score, robot_score_tiles
 from swarmtopo.topology import FINITE_SIGMA_FACTOR, feature_threshold, filtration_values, persistent_homology, significance_threshold
 
-PARAMS = ConfidenceParams(n_bootstrap=30)
+# the synthetic holes are 0.10-0.12 m across at 0.01 m cells: the verdict resolves 0.1 m here
+PARAMS = ConfidenceParams(n_bootstrap=30, smallest_obstacle_m=0.1)
 
 
 def counted_evidence(boot) -> list[ObstacleEvidence]:

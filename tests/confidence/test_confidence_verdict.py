@@ -23,7 +23,7 @@ from swarmtopo.grid import Grid
 from swarmtopo.topology import Feature
 
 
-def obstacle(label, q, area=0.05, xy=(0.5, 0.5)):
+def obstacle(label, q, area=0.1, xy=(0.5, 0.5)):
     return ObstacleEvidence(label, xy, area, q, True)
 
 
@@ -46,7 +46,8 @@ def region(area, coverage, bbox=(0.0, 0.4, 1.6, 2.0)):
 
 def test_confident_when_the_count_is_probable_and_nothing_large_is_unknown():
     ev = [obstacle(1, 0.999), obstacle(2, 0.99, area=0.02), candidate(0.01), candidate(0.0005)]
-    v = verdict(ev, [region(0.015, 0.3)])
+    fine = ConfidenceParams(smallest_obstacle_m=0.15)  # resolves 0.0177 m^2: the 0.02 m^2 obstacle too
+    v = verdict(ev, [region(0.015, 0.3)], params=fine)
     assert v.verdict == "confident" and v.n_obstacles == 2 and v.advice == ""
     assert v.confidence == pytest.approx(count_distribution([0.999, 0.99, 0.01])[2])
     assert [o.label for o in v.obstacles] == [1, 2]
@@ -64,7 +65,7 @@ def test_low_confidence_names_the_least_certain_features():
 
 
 def test_a_large_unknown_region_makes_it_uncertain_and_asks_for_time():
-    ev = [obstacle(1, 0.999, area=0.05)]
+    ev = [obstacle(1, 0.999)]
     big = region(0.2, 0.25, bbox=(0.0, 0.4, 1.5, 2.0))
     v = verdict(ev, [big, region(0.01, 0.9)], duration_s=160.0)
     assert v.verdict == "uncertain" and v.confidence > 0.99
@@ -94,7 +95,7 @@ def test_summary_fields_are_json():
     s = verdict(ev, []).to_summary()
     assert set(s) == {"n_obstacles_distribution", "n_obstacles_confidence", "verdict", "reason", "advice", "obstacles"}
     assert s["n_obstacles_distribution"] == {"0": pytest.approx(5e-4), "1": pytest.approx(0.5), "2": pytest.approx(0.4995)}
-    assert s["obstacles"] == [{"label": 1, "centroid": [0.5, 0.5], "area_m2": 0.05, "confidence": 0.999}]
+    assert s["obstacles"] == [{"label": 1, "centroid": [0.5, 0.5], "area_m2": 0.1, "confidence": 0.999}]
     json.dumps(s)
     tiny = verdict([obstacle(1, 0.99999)], []).to_summary()["n_obstacles_distribution"]
     assert list(tiny) == ["1"]  # P(K = 0) = 1e-5 < 1e-4 is left out
@@ -177,7 +178,7 @@ def test_a_noisy_map_is_never_confident():
     # the same clear evidence: confident at the calibrated noise, uncertain above it
     from swarmtopo.confidence import SIGMA_P_CALIBRATED
 
-    ev = [obstacle(1, 0.999, area=0.05)]
+    ev = [obstacle(1, 0.999)]
     assert verdict(ev, [], sigma_p=SIGMA_P_CALIBRATED).verdict == "confident"
     noisy = verdict(ev, [], sigma_p=2 * SIGMA_P_CALIBRATED, duration_s=100.0)
     assert noisy.verdict == "uncertain" and noisy.confidence > 0.99
@@ -195,7 +196,7 @@ def test_fwhm_per_sigma_is_where_a_gaussian_falls_to_half():
 
 
 def test_a_blur_wider_than_the_smallest_obstacle_is_never_confident():
-    ev = [obstacle(1, 0.999, area=0.05)]
+    ev = [obstacle(1, 0.999, area=0.25)]  # larger than the 0.5 m disc below (0.196 m^2)
     assert verdict(ev, [], blur_fwhm_m=0.3).verdict == "confident"  # at the default 0.3 m: resolved
     wide = verdict(ev, [], blur_fwhm_m=0.45)
     assert wide.verdict == "uncertain" and wide.confidence > 0.99 and wide.n_obstacles == 1
@@ -226,7 +227,7 @@ def test_the_roadmap_risk_must_be_a_probability(bad):
 
 
 def test_a_map_that_would_miss_its_smallest_obstacle_is_never_confident():
-    ev = [obstacle(1, 0.999, area=0.05)]
+    ev = [obstacle(1, 0.999)]
     assert verdict(ev, [], detection=0.9).verdict == "confident"  # at the confidence: enough
     faint = verdict(ev, [], detection=0.63)
     assert faint.verdict == "uncertain" and faint.confidence > 0.99 and faint.n_obstacles == 1
@@ -238,3 +239,25 @@ def test_a_map_that_would_miss_its_smallest_obstacle_is_never_confident():
     assert both.advice.count("less position uncertainty") == 1 and "blur" in both.reason
     with pytest.raises(ParameterError, match="detection"):
         verdict(ev, [], detection=1.5)
+
+
+def test_a_counted_obstacle_below_the_resolved_size_is_never_confident():
+    """The verdict vouches for obstacles of the smallest width; a counted hole smaller than that
+    disc (pi w^2 / 4) is below the resolution: it may be a patch the robots missed."""
+    import math
+
+    w = ConfidenceParams().smallest_obstacle_m
+    disc = math.pi * w * w / 4.0
+    assert ConfidenceParams().smallest_area_m2 == pytest.approx(disc)
+    just = [obstacle(1, 0.999), obstacle(2, 0.999, area=disc * 1.001, xy=(1.4, 0.6))]
+    assert verdict(just, []).verdict == "confident"
+    tiny = [obstacle(1, 0.999), obstacle(2, 0.999, area=0.014, xy=(1.4, 0.61))]
+    v = verdict(tiny, [])
+    assert v.verdict == "uncertain" and v.n_obstacles == 2 and v.confidence > 0.99
+    assert "(1.40, 0.61) m (0.014 m^2)" in v.reason and f"{disc:.3g} m^2" in v.reason
+    assert "more records around (1.40, 0.61) m" in v.advice
+    # a bar of the thinnest obstacle is smaller than the disc: t x w
+    thin = ConfidenceParams(thinnest_obstacle_m=0.04)
+    assert thin.smallest_area_m2 == pytest.approx(0.04 * w)
+    assert verdict(tiny, [], params=thin).verdict == "confident"  # 0.014 m^2 > 0.012 m^2
+    assert verdict(tiny, [], params=ConfidenceParams(smallest_obstacle_m=0.12)).verdict == "confident"

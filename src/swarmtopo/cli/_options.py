@@ -200,7 +200,8 @@ def _add_confidence_options(p: argparse.ArgumentParser) -> None:
                    help=f"bootstrap resamples of the robots (default {conf.n_bootstrap})")
     g.add_argument("--smallest-obstacle", type=float, default=conf.smallest_obstacle_m, metavar="M",
                    help="width of the smallest obstacle the verdict must see, metres; 'uncertain' when the "
-                        f"positional blur is wider (default {conf.smallest_obstacle_m}, the paper's smallest)")
+                        "positional blur is wider, when one that small could be missed or when a counted one is "
+                        f"smaller (default {conf.smallest_obstacle_m}, the paper's smallest)")
     g.add_argument("--roadmap-risk", type=float, default=None, metavar="Q",
                    help="the roadmap keeps out of every uncounted hole that is an obstacle with probability Q or "
                         "more, and of the free space where an uncounted obstacle of --smallest-obstacle cannot be "

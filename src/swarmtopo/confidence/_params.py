@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from .._validate import check_int, check_number
@@ -31,7 +32,9 @@ class ConfidenceParams:
         ``"uncertain"`` when the map's positional blur is wider (its FWHM, Rayleigh's resolution
         criterion): an obstacle that small may be blurred away without a trace in the barcode;
         and also when such an obstacle in explored free space would be counted with probability
-        below ``confidence`` (:func:`~swarmtopo.confidence.detection_power`).
+        below ``confidence`` (:func:`~swarmtopo.confidence.detection_power`), and when a counted
+        obstacle is smaller than it (:attr:`smallest_area_m2`): below the resolution vouched for,
+        a counted hole may be a patch the robots happened to miss.
     roadmap_risk : float or None
         In ``(0, 1]``: a hole that is not counted but is an obstacle with probability ``q`` at
         least this (the candidates of the count's distribution) is marked unknown, grown as an
@@ -94,6 +97,16 @@ class ConfidenceParams:
         thin = self.thinnest_obstacle_m
         bars = f" (or {thin:g} m thick)" if thin is not None and thin < self.smallest_obstacle_m else ""
         return f"{self.smallest_obstacle_m:g} m{bars}"
+
+    @property
+    def smallest_area_m2(self) -> float:
+        """Area, m^2, of the smallest obstacle the verdict resolves: the disc of ``smallest_obstacle_m``
+        (``pi w^2 / 4``), or the bar ``thinnest_obstacle_m`` thick and ``smallest_obstacle_m`` long when
+        that is smaller."""
+        w = self.smallest_obstacle_m
+        area = math.pi * w * w / 4.0
+        thin = self.thinnest_obstacle_m
+        return min(area, thin * w) if thin is not None else area
 
     @property
     def risk(self) -> float:

@@ -12,9 +12,14 @@ The reported count is the number of counted obstacles; its distribution is the P
 of the ``q`` of the explored candidates with ``q > Q_MIN``. The verdict is ``"confident"`` iff
 ``P(K = count) >= confidence``, no unknown region is larger than the smallest counted obstacle
 (0.01 m^2 when none is counted), the map is no noisier than the maps the count rule was
-calibrated on, its positional blur is no wider than the smallest obstacle to resolve, and an
+calibrated on, its positional blur is no wider than the smallest obstacle to resolve, an
 obstacle that small would be counted with probability at least ``confidence``
-(:func:`~swarmtopo.confidence.detection_power`).
+(:func:`~swarmtopo.confidence.detection_power`), and no counted obstacle is smaller than it
+(:attr:`~swarmtopo.confidence.ConfidenceParams.smallest_area_m2`: the disc of that width, or
+the bar of the thinnest obstacle). The last is the resolution the verdict vouches for: a
+counted hole below it is as small as the patches that a random walk leaves unvisited in well
+visited space, and its depth cannot tell which it is (on the preset ``square-1``, held-out seed
+1026, a 0.014 m^2 pocket of ``p_free`` down to 0.31 was counted with ``q = 0.99``).
 """
 
 from __future__ import annotations
@@ -291,7 +296,9 @@ def verdict(evidence: Sequence[ObstacleEvidence], unknown: Sequence[RegionLike],
     blurred = (blur_fwhm_m is not None
                and check_number(blur_fwhm_m, "blur_fwhm_m", low=0.0) > cp.smallest_obstacle_m)
     faint = detection is not None and check_number(detection, "detection", low=0.0, high=1.0) < cp.confidence
-    if conf >= cp.confidence and not big and not noisy and not blurred and not faint:
+    # a counted hole smaller than the smallest obstacle resolved is below the resolution vouched for
+    tiny = [e for e in counted if e.area_m2 < cp.smallest_area_m2]
+    if conf >= cp.confidence and not big and not noisy and not blurred and not faint and not tiny:
         reason = (f"P(N_O = {n}) = {conf:.3f} >= {cp.confidence:g} and no unknown region is larger than "
                   f"{area:.3g} m^2")
         return Verdict("confident", reason, "", n, conf, dist, counted)
@@ -314,6 +321,12 @@ def verdict(evidence: Sequence[ObstacleEvidence], unknown: Sequence[RegionLike],
         reasons.append(f"the positional blur (FWHM {blur_fwhm_m:.2f} m) is wider than the smallest obstacle to "
                        f"resolve ({cp.smallest_obstacle_m:g} m): obstacles that small may be blurred away")
         advice.append(_blur_advice(float(blur_fwhm_m or 0.0), cp.smallest_obstacle_m))
+    if tiny:
+        shown = ", ".join(f"{e.where()} m ({e.area_m2:.3g} m^2)" for e in tiny[:_SHOWN])
+        reasons.append(f"counted obstacles smaller than the smallest obstacle resolved ({cp.obstacle_text}: "
+                       f"{cp.smallest_area_m2:.3g} m^2) at {shown}: below that size a counted hole may be a "
+                       f"patch the robots happened to miss")
+        advice += [f"more records around {e.where()} m" for e in tiny[:_SHOWN]]
     if faint:
         reasons.append(f"an obstacle of {cp.obstacle_text} in the explored space would be counted with "
                        f"probability {detection:.2f} < {cp.confidence:g}: its hole would be too shallow against "

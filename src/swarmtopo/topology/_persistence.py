@@ -156,7 +156,7 @@ def h1_death_cells(p_free: np.ndarray, *, delta_min: float = TopologyParams.delt
 
     The bootstrap computes a barcode per resample and reads only where each H1 bar dies and how
     long it lives; this gives those without building the :class:`Barcode` (its hundreds of
-    :class:`Bar` objects cost as much as cripser on a 200 x 200 map).
+    :class:`Bar` objects take three quarters of cripser's time on a 200 x 200 map).
 
     Parameters
     ----------
