@@ -82,5 +82,5 @@ def test_scores_with_and_without_the_series_agree():
     accumulate_score(rec, idx, gl, series_rho=0.0)
     fast = occupancy_score(means, covs, grid)
     np.testing.assert_allclose(fast, gl, rtol=1e-13, atol=1e-15)
-    with pytest.raises(ParameterError, match=r"series_rho: expected a value in \[0, 0.925\], got 0.95"):
+    with pytest.raises(ParameterError, match=r"series_rho: expected a number in \[0, 0.925\], got 0.95"):
         accumulate_score(rec, idx, gl, series_rho=0.95)

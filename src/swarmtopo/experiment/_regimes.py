@@ -140,6 +140,11 @@ def _group(name: str, rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     return g
 
 
+def _short_path(row: Mapping[str, Any]) -> bool:
+    """Whether each robot of the run travels at most :data:`PAPER_ROBOT_PATH_M` (False without figures)."""
+    return _number(row.get("duration_s")) * _number(row.get("speed_m_s")) <= PAPER_ROBOT_PATH_M * (1 + 1e-9)
+
+
 def regime_groups(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """The groups of the regime report: all runs, paper-like coverage or not, the paper-like runs
     whose robots travel at most :data:`PAPER_ROBOT_PATH_M` each (``duration_s * speed_m_s``: the
@@ -174,9 +179,8 @@ def regime_groups(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
     rows = list(rows)
     paper = [r for r in rows if _true(r.get("paper_like"))]
     below = [r for r in rows if not _true(r.get("paper_like"))]
-    short = [r for r in paper if _number(r.get("duration_s")) * _number(r.get("speed_m_s"))
-             <= PAPER_ROBOT_PATH_M * (1 + 1e-9)]
-    longer = [r for r in paper if not any(r is x for x in short)]
+    short = [r for r in paper if _short_path(r)]
+    longer = [r for r in paper if not _short_path(r)]
     groups = [_group("all runs", rows), _group("paper-like coverage", paper),
               _group("below paper-like coverage", below),
               _group(f"paper-like, paths <= {PAPER_ROBOT_PATH_M:g} m per robot", short),

@@ -82,22 +82,23 @@ def _hermite_diffs(z: Arr, n: int, N: int, h: Arr) -> None:
     """``h[k, t] = h_{k+1}(z[t+1]) - h_{k+1}(z[t])`` for ``k < N``, ``t < n - 1`` (see the module).
 
     ``h_1 = phi``, ``h_2 = z phi`` and ``h_{k+1} = (z h_k - sqrt(k-1) h_{k-1}) / sqrt(k)``: the
-    normalised Hermite functions, a stable forward recurrence, run over all corners at once
-    (``|z| > 40``, infinite included, gives exact zeros: ``phi(40)`` underflows).
+    normalised Hermite functions, a stable forward recurrence, run over all corners at once.
+    `z` is clamped to ``[-40, 40]`` in place first (``|z| > 40``, infinite included, then gives
+    exact zeros: ``phi(40)`` underflows); the caller reads no `z` after it.
     """
     if N == 0:
         return
     for t in range(n):
-        zz = min(40.0, max(-40.0, z[t]))
-        h[0, t] = math.exp(-0.5 * zz * zz) / _SQRT2PI
+        z[t] = min(40.0, max(-40.0, z[t]))
+        h[0, t] = math.exp(-0.5 * z[t] * z[t]) / _SQRT2PI
     if N > 1:
         for t in range(n):
-            h[1, t] = min(40.0, max(-40.0, z[t])) * h[0, t]
+            h[1, t] = z[t] * h[0, t]
     for k in range(2, N):
         b = _INV_SQRT_INT[k]
         a = _SQRT_INT[k - 1] * b
         for t in range(n):
-            h[k, t] = min(40.0, max(-40.0, z[t])) * b * h[k - 1, t] - a * h[k - 2, t]
+            h[k, t] = z[t] * b * h[k - 1, t] - a * h[k - 2, t]
     for k in range(N):
         for t in range(n - 1):
             h[k, t] = h[k, t + 1] - h[k, t]

@@ -14,8 +14,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .._validate import check_bool
-from ..errors import ParameterError
+from .._validate import check_bool, check_number
 from ..grid import Grid
 from ._checks import check_grid, sample_parameters
 from ._kernels import BAND_ROWS, MIN_MASS, SERIES_RHO, _grid_mass, _support_boxes, _tile_kernel
@@ -76,12 +75,6 @@ def prepare_records(
     return PreparedRecords(grid, mx, my, sx, sy, rho, boxes, weight, xe, ye)
 
 
-def _series_rho(series_rho: float) -> float:
-    if not 0.0 <= series_rho <= SERIES_RHO:
-        raise ParameterError(f"series_rho: expected a value in [0, {SERIES_RHO}], got {series_rho}")
-    return float(series_rho)
-
-
 def accumulate_score(rec: PreparedRecords, index: np.ndarray, score: np.ndarray, *,
                      series_rho: float = SERIES_RHO) -> None:
     """Add the Eq. 2 terms of the records ``rec[index]`` (in that order) to `score` in place.
@@ -91,7 +84,7 @@ def accumulate_score(rec: PreparedRecords, index: np.ndarray, score: np.ndarray,
     tetrachoric series, the others Gauss-Legendre; 0 gives the Gauss-Legendre rule alone (the
     kernel of version 0.8, which the benchmarks time as the baseline).
     """
-    sr = _series_rho(series_rho)
+    sr = check_number(series_rho, "series_rho", low=0.0, high=SERIES_RHO)
     if index.size == 0:
         return
     nslots = max(1, int(numba.get_num_threads()))
@@ -109,7 +102,7 @@ def accumulate_tiles(rec: PreparedRecords, group: np.ndarray, tiles: np.ndarray,
     tile is bitwise what :func:`accumulate_score` of its group's records alone would give (with
     the same `series_rho`).
     """
-    sr = _series_rho(series_rho)
+    sr = check_number(series_rho, "series_rho", low=0.0, high=SERIES_RHO)
     if rec.mx.shape[0] == 0:
         return
     nslots = max(1, int(numba.get_num_threads()))
