@@ -7,7 +7,7 @@ stdout and to ``OUT/results.md``; ``OUT/results.csv`` has one row per run and
 ``OUT/summary.csv`` the table's numbers.
 
     .venv/bin/python scripts/regimes.py --seeds 0:100 -o out/regimes-dev     # development seeds
-    .venv/bin/python scripts/regimes.py -o out/regimes                        # held-out 12000-12199 (the file's seeds)
+    .venv/bin/python scripts/regimes.py -o out/regimes                        # held-out 13000-13199 (the file's seeds)
     .venv/bin/python scripts/regimes.py --table out/regimes/results.csv       # table of a finished run
 
 ``--seeds A:B`` runs seeds A to B-1 (default: the file's seeds). ``--table CSV`` prints the

@@ -42,13 +42,16 @@ LOG = "log.npz"
 EVALUATION = "evaluation.json"
 #: ``report.html``: the self-contained report.
 REPORT = "report.html"
-#: The arrays of ``maps.npz``: ``p_free`` (float64), ``obstacles`` (int32 labels), ``agvd``
-#: (bool), ``boundary``, ``distance``, ``sites``, ``coverage`` (float64 in [0, 1]: how well the
-#: data constrains each cell) and ``state`` (int8: :data:`STATE_FREE`, :data:`STATE_OBSTACLE`,
-#: :data:`STATE_UNKNOWN`).
-MAP_ARRAYS: tuple[str, ...] = ("p_free", "obstacles", "agvd", "boundary", "distance", "sites", "coverage", "state")
-#: Arrays of :data:`MAP_ARRAYS` that folders written by earlier versions lack (see :func:`state_map`).
-OPTIONAL_MAP_ARRAYS: tuple[str, ...] = ("coverage", "state")
+#: The arrays of ``maps.npz``: ``p_free`` (float64), ``obstacles`` (int32 labels: the keep-out
+#: shapes the roadmap is built on), ``agvd`` (bool), ``boundary``, ``distance``, ``sites``,
+#: ``coverage`` (float64 in [0, 1]: how well the data constrains each cell), ``state`` (int8:
+#: :data:`STATE_FREE`, :data:`STATE_OBSTACLE`, :data:`STATE_UNKNOWN`) and ``estimate`` (int32,
+#: labelled as ``obstacles`` and within them: the best estimate of each obstacle's shape).
+MAP_ARRAYS: tuple[str, ...] = ("p_free", "obstacles", "agvd", "boundary", "distance", "sites", "coverage", "state",
+                               "estimate")
+#: Arrays of :data:`MAP_ARRAYS` that folders written by earlier versions lack (see :func:`state_map`;
+#: without ``estimate`` the best-estimate shapes are ``obstacles``).
+OPTIONAL_MAP_ARRAYS: tuple[str, ...] = ("coverage", "state", "estimate")
 #: Values of the ``state`` map: a free cell, an obstacle cell, a cell the data does not decide.
 STATE_FREE, STATE_OBSTACLE, STATE_UNKNOWN = 0, 1, 2
 #: ``topomap.json``: the roadmap graph (networkx node-link), checked against the summary's grid.
@@ -97,7 +100,7 @@ def write_maps(out_dir: str | Path, arrays: Mapping[str, np.ndarray]) -> Path:
 _NOT_AN_OUTPUT = "expected the output folder of 'swarmtopo build' or 'run'"
 #: dtype kinds of the arrays of ``maps.npz`` (numpy kind letters); other arrays: real numbers or bools.
 _MAP_KINDS = {"p_free": "f", "obstacles": "iu", "agvd": "b", "boundary": "iu", "distance": "f", "sites": "iu",
-              "coverage": "f", "state": "iu", "*": "fiub"}
+              "coverage": "f", "state": "iu", "estimate": "iu", "*": "fiub"}
 
 
 def load_summary(out_dir: str | Path) -> dict[str, Any]:
@@ -318,7 +321,7 @@ _PASSAGE = _map({"sites": _list(_str()), "site_ids": _list(_int()), "width_m": _
 EVALUATION_FIELDS: dict[str, _Check] = {
     **{k: _flag for k in ("count_correct", "agvd_topology_ok", "map_correct", "narrowest_passage_crossed")},
     **{k: _str(null=True) for k in ("domain", "agvd_reference", "planning_method")},
-    **{k: _list(_real, null=True) for k in ("iou", "agvd_betti", "agvd_loops")},
+    **{k: _list(_real, null=True) for k in ("iou", "keepout_iou", "agvd_betti", "agvd_loops")},
     "passages": _list(_PASSAGE, null=True),
 }
 _EVALUATION = _map(EVALUATION_FIELDS, values=_real)
@@ -388,10 +391,11 @@ def check_agreement(out_dir: str | Path, summary: Mapping[str, Any], maps: Mappi
     """
     out = Path(out_dir)
     n_obs = int(summary["n_obstacles"])
-    obstacles = maps.get("obstacles")
-    if obstacles is not None and obstacles.size and int(obstacles.max()) > n_obs:
-        raise ParameterError(f"{out / MAPS}: array 'obstacles' labels obstacle {int(obstacles.max())}, but "
-                             f"{SUMMARY} counts {n_obs} (files from different builds?)")
+    for key in ("obstacles", "estimate"):
+        labels = maps.get(key)
+        if labels is not None and labels.size and int(labels.max()) > n_obs:
+            raise ParameterError(f"{out / MAPS}: array {key!r} labels obstacle {int(labels.max())}, but "
+                                 f"{SUMMARY} counts {n_obs} (files from different builds?)")
     path = out / TOPOMAP_JSON
     if not path.is_file():
         return

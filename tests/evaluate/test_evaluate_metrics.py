@@ -124,6 +124,28 @@ def test_iou_takes_best_match_and_zero_without_overlap():
     assert ev.obstacle_as_free_fraction == pytest.approx((128 - 48) / 128)
 
 
+def test_the_iou_is_the_estimates_and_the_keep_out_iou_the_obstacles():
+    """Keep-out shapes one cell larger all round, estimates exact: IoU 1, keep-out IoU 64 / 100."""
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid)
+    est = np.clip(truth.labels, 0, None).astype(np.int32)
+    keep = np.zeros_like(est)
+    keep[7:17, 7:17] = 1
+    keep[23:33, 21:31] = 2
+    ev = evaluate_map(keep, truth.gvd, truth, planner=None, estimate=est)
+    assert ev.iou == (1.0, 1.0) and ev.mean_iou == 1.0
+    assert ev.keepout_iou == (pytest.approx(64 / 100), pytest.approx(64 / 100))
+    assert ev.mean_keepout_iou == pytest.approx(0.64)
+    # the area fractions read the keep-out shapes, which the roadmap is built on
+    assert ev.free_as_obstacle_fraction == pytest.approx(72 / (~occ).sum())
+    alone = evaluate_map(keep, truth.gvd, truth, planner=None)
+    assert alone.iou == alone.keepout_iou == ev.keepout_iou
+    d = ev.to_dict()
+    assert d["keepout_iou"] == [pytest.approx(0.64)] * 2 and d["mean_keepout_iou"] == pytest.approx(0.64)
+    with pytest.raises(ParameterError, match="estimate"):
+        evaluate_map(keep, truth.gvd, truth, planner=None, estimate=est[:-1])
+
+
 def test_n_obstacles_overrides_labels():
     occ, grid = _two_squares()
     truth = ground_truth(occ, grid)

@@ -95,7 +95,7 @@ def test_grid_regime_with_random_domains_crosses_every_combination_with_every_se
 
 def test_the_shipped_regimes_experiment():
     exp = load_experiment("regimes")
-    assert exp.regime == "per-seed" and exp.domains == ("random",) and exp.seeds == tuple(range(12000, 12200))
+    assert exp.regime == "per-seed" and exp.domains == ("random",) and exp.seeds == tuple(range(13000, 13200))
     assert exp.robots == (4, 10, 25, 50, 100, 300) and exp.durations == (80.0, 160.0, 400.0, 800.0, 1600.0)
     assert exp.speeds == (0.1, 0.2) and dict(exp.random_domains)["min_passage"] == 0.15
     assert all(n * t <= exp.max_robot_seconds for n, t, _ in exp.combinations)

@@ -294,3 +294,35 @@ def test_the_thin_obstacle_scan_only_adds_unknown_cells_and_says_so(scene, evide
     assert model["smallest_obstacle_detection"] <= base["smallest_obstacle_detection"] + 1e-12
     if summary["verdict"] == "uncertain":
         assert thin.summary()["verdict"] == "uncertain"
+
+
+def test_the_estimate_lies_inside_the_keep_out_shapes_with_their_labels(evidence):
+    """The best-estimate shapes (``maps.npz["estimate"]``): each inside its keep-out obstacle,
+    holding its core, no bigger; walls as in ``obstacles``."""
+    result, summary, maps = evidence
+    est, keep = maps["estimate"], maps["obstacles"]
+    assert est.dtype == np.int32 and est.shape == keep.shape
+    np.testing.assert_array_equal(est, result.segmentation.estimate)
+    assert not ((est != 0) & (est != keep)).any()
+    core = result.segmentation.core
+    assert core is not None and not ((core > 0) & (est != core)).any()
+    assert sorted(set(np.unique(est[est > 0]).tolist())) == list(range(1, summary["n_obstacles"] + 1))
+    # path segments blur the fit more than the records do, so the keep-out shapes hold the estimate
+    assert np.count_nonzero(est > 0) <= np.count_nonzero(keep > 0)
+
+
+def test_paper_build_estimate_is_its_obstacles(paper):
+    _, _, maps = paper
+    np.testing.assert_array_equal(maps["estimate"], maps["obstacles"])
+
+
+def test_an_estimate_labelling_too_many_obstacles_is_refused(evidence, tmp_path):
+    result, summary, _ = evidence
+    out = write_outputs(result, tmp_path / "damaged", figures=False)
+    with np.load(out / "maps.npz") as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays["estimate"] = arrays["estimate"].copy()
+    arrays["estimate"][0, 0] = summary["n_obstacles"] + 1
+    np.savez_compressed(out / "maps.npz", **arrays)
+    with pytest.raises(ParameterError, match="'estimate' labels obstacle"):
+        load_maps(out)

@@ -110,6 +110,22 @@ def test_segmentation_has_a_legend_beside_the_map_and_the_true_outlines():
     assert [c for c in ax.collections if hasattr(c, "levels") and list(c.levels) == [0.5]]  # the truth's contour
 
 
+def test_segmentation_pales_the_keep_out_margin_outside_the_estimate():
+    labels = np.zeros((40, 40), np.int32)
+    labels[10:30, 10:30] = 1
+    estimate = np.zeros_like(labels)
+    estimate[12:28, 12:28] = 1
+    grid = Grid(0.05, (0.0, 0.0), (40, 40))
+    ax = plot.plot_segmentation(labels, grid, estimate=estimate)
+    assert "keep-out margin (pale)" in [t.get_text() for t in ax.get_legend().get_texts()]
+    wash = ax.get_images()[-1]
+    shown = ~np.ma.getmaskarray(wash.get_array())
+    np.testing.assert_array_equal(shown, (labels > 0) & (estimate == 0))
+    same = plot.plot_segmentation(labels, grid, estimate=labels)  # no margin: nothing washed, no entry
+    assert "keep-out margin (pale)" not in [t.get_text() for t in same.get_legend().get_texts()]
+    assert len(same.get_images()) == 1
+
+
 def test_segmentation_outlines_a_shapes_domain_with_its_polygons():
     d = load_domain("square-3")
     grid = Grid(0.05, (0.0, 0.0), (40, 40))

@@ -9,7 +9,7 @@ import pytest
 
 from swarmtopo.errors import ParameterError
 from swarmtopo.grid import Grid
-from swarmtopo.probability import Coverage, coverage_map, median_step
+from swarmtopo.probability import Coverage, blur_sigma, coverage_map, median_step
 
 
 def iso(sigmas) -> np.ndarray:
@@ -166,3 +166,28 @@ def test_invalid_arguments_raise_and_say_what_arrived(kw, needle):
     with pytest.raises(ParameterError) as exc:
         coverage_map(args["score"], args["means"], args["covs"], args["robot"], args["t"], args["grid"])
     assert needle in str(exc.value)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_blur_sigma_is_the_coverage_maps_sigma_eff_and_the_explicit_median(seed):
+    rng = np.random.default_rng(seed)
+    K = 101
+    a = rng.normal(scale=0.03, size=(K, 2, 2))
+    covs = a @ np.transpose(a, (0, 2, 1)) + 1e-6 * np.eye(2)
+    means = rng.uniform(0.2, 0.8, size=(K, 2))
+    grid = Grid(0.01, (0.0, 0.0), (100, 100))
+    want = math.sqrt(2.0) * float(np.median([math.sqrt(0.5 * (c[0, 0] + c[1, 1])) for c in covs]))
+    got = blur_sigma(covs, grid.resolution)
+    assert got == pytest.approx(want, rel=1e-12)
+    cov = coverage_map(np.ones(grid.shape), means, covs, np.arange(K) % 5, np.arange(K, dtype=float), grid)
+    assert got == cov.sigma_eff_m
+
+
+def test_blur_sigma_floor_and_bad_covariances():
+    h = 0.05
+    assert blur_sigma(np.zeros((3, 2, 2)), h) == pytest.approx(h / math.sqrt(2.0 * math.pi))
+    assert blur_sigma(np.zeros((0, 2, 2)), h) == pytest.approx(h / math.sqrt(2.0 * math.pi))
+    with pytest.raises(ParameterError, match="covs"):
+        blur_sigma(np.array([[[1.0, 2.0], [2.0, 1.0]]]), h)  # not PSD
+    with pytest.raises(ParameterError, match="covs"):
+        blur_sigma(np.full((1, 2, 2), np.nan), h)

@@ -136,7 +136,7 @@ def evaluate_output(out_dir: str | Path, *, domain: Domain | str | Path | None =
     return evaluate_map(maps["obstacles"], maps["agvd"], truth,
                         n_obstacles=None if n_obs is None else int(n_obs),
                         planner=TopoMap.load(out) if planner == "auto" else planner, log=robot_log,
-                        n_pairs=n_pairs, seed=seed)
+                        n_pairs=n_pairs, seed=seed, estimate=maps.get("estimate"))
 
 
 def write_evaluation(evaluation: Evaluation, out_dir: str | Path) -> Path:

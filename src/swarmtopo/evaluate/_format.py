@@ -38,6 +38,7 @@ def evaluation_rows(ev: Evaluation | Mapping[str, Any]) -> list[tuple[str, str]]
                                    f" ({'correct' if d.get('count_correct') else 'wrong'})"),
         ("segmentation IoU per obstacle", iou),
         ("mean IoU", _fmt(g("mean_iou"))),
+        ("mean IoU of the keep-out shapes", _fmt(g("mean_keepout_iou"))),
         ("AGVD error mean / p95 / max [m]", errors),
         ("AGVD cells in true obstacles", f"{d.get('agvd_cells_in_obstacles')} of {d.get('agvd_cells')}"),
         ("AGVD min clearance [m]", _fmt(g("agvd_min_clearance_m"), ".4f")),

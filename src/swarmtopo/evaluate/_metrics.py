@@ -33,14 +33,15 @@ AGVD_REFERENCE = "swarmtopo.gvd.reference_gvd"
 def evaluate_map(obstacles: np.ndarray, agvd: np.ndarray, truth: GroundTruth | OccupancyGrid, *,
                  n_obstacles: int | None = None, planner: Planner | None | str = "auto",
                  log: RobotLog | None = None, n_pairs: int = DEFAULT_PAIRS,
-                 seed: int = DEFAULT_PLANNING_SEED) -> Evaluation:
+                 seed: int = DEFAULT_PLANNING_SEED, estimate: np.ndarray | None = None) -> Evaluation:
     """Compare a map with the ground truth on the same grid.
 
     Parameters
     ----------
     obstacles : (ny, nx) array_like of int
         The map's obstacle labels: 0 free, ``1..N_O`` segmented obstacles, -1 wall-attached
-        low-probability cells (``maps.npz["obstacles"]``).
+        low-probability cells (``maps.npz["obstacles"]``): the keep-out shapes the roadmap is
+        built on.
     agvd : (ny, nx) array_like of bool
         The map's AGVD cells (``maps.npz["agvd"]``).
     truth : GroundTruth or OccupancyGrid
@@ -57,6 +58,9 @@ def evaluate_map(obstacles: np.ndarray, agvd: np.ndarray, truth: GroundTruth | O
         Number of random start/goal pairs (cell centres of true free cells).
     seed : int, optional
         Seed of the start/goal pairs.
+    estimate : (ny, nx) array_like of int, optional
+        The best-estimate shapes, labelled as `obstacles` (``maps.npz["estimate"]``): the IoU
+        (``iou``) is theirs, ``keepout_iou`` that of `obstacles`. Default: `obstacles` for both.
 
     Returns
     -------
@@ -84,7 +88,8 @@ def evaluate_map(obstacles: np.ndarray, agvd: np.ndarray, truth: GroundTruth | O
     mask = bool_mask(agvd, "agvd", grid.shape)
     n_pairs = check_int(n_pairs, "n_pairs", low=0)
     n_map = int(seg.max(initial=0)) if n_obstacles is None else int(n_obstacles)
-    iou = _iou(truth, seg)
+    keepout = _iou(truth, seg)
+    iou = keepout if estimate is None else _iou(truth, label_array(estimate, "estimate", grid.shape))
     planner_obj, method = make_planner(planner, mask, seg, grid)
     counts = planning_counts(planner_obj, truth, n_pairs=n_pairs, seed=seed)
     pairs, planned, safe = counts.pairs, counts.planned, counts.safe
@@ -98,6 +103,8 @@ def evaluate_map(obstacles: np.ndarray, agvd: np.ndarray, truth: GroundTruth | O
         count_correct=n_map == truth.n_obstacles,
         iou=iou,
         mean_iou=float(np.mean(iou)) if iou else math.nan,
+        keepout_iou=keepout,
+        mean_keepout_iou=float(np.mean(keepout)) if keepout else math.nan,
         **_agvd_metrics(mask, truth),
         planning_pairs=pairs,
         planning_planned=planned,

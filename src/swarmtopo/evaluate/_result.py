@@ -72,6 +72,11 @@ class Evaluation:
         best-matching segmented obstacle (0 when none overlaps it).
     mean_iou : float
         Mean of `iou`; NaN without true obstacles.
+    keepout_iou : tuple of float
+        As `iou`, of the keep-out shapes (``maps.npz["obstacles"]``) when `iou` is of the
+        best-estimate shapes (``maps.npz["estimate"]``); else the same as `iou`.
+    mean_keepout_iou : float
+        Mean of `keepout_iou`.
     agvd_cells : int
         Number of AGVD cells.
     agvd_error_mean_m, agvd_error_p95_m, agvd_error_max_m : float
@@ -153,6 +158,8 @@ class Evaluation:
     planning_points_in_obstacles: int = 0
     narrowest_passage_m: float = math.nan
     narrowest_passage_crossed: bool | None = None
+    keepout_iou: tuple[float, ...] = ()
+    mean_keepout_iou: float = math.nan
 
     @property
     def map_correct(self) -> bool:
@@ -169,6 +176,8 @@ class Evaluation:
             "count_correct": self.count_correct,
             "iou": [_num(v) for v in self.iou],
             "mean_iou": _num(self.mean_iou),
+            "keepout_iou": [_num(v) for v in self.keepout_iou],
+            "mean_keepout_iou": _num(self.mean_keepout_iou),
             "agvd_cells": self.agvd_cells,
             "agvd_error_mean_m": _num(self.agvd_error_mean_m),
             "agvd_error_p95_m": _num(self.agvd_error_p95_m),

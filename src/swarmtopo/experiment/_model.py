@@ -14,7 +14,7 @@ __all__ = ["OUTPUT_DEFAULTS", "RANDOM_DOMAIN", "REGIMES", "RUN_COLUMNS", "TIMING
 #: Columns of ``results.csv``, in order.
 RUN_COLUMNS: tuple[str, ...] = (
     "run", "domain", "robots", "duration_s", "speed_m_s", "seed",
-    "true_obstacles", "n_obstacles", "count_correct", "map_correct", "mean_iou",
+    "true_obstacles", "n_obstacles", "count_correct", "map_correct", "mean_iou", "mean_keepout_iou",
     "agvd_error_mean_m", "agvd_error_p95_m", "agvd_error_max_m", "agvd_cells", "agvd_cells_in_obstacles",
     "agvd_min_clearance_m", "agvd_b0", "agvd_b1", "agvd_topology_ok",
     "planning_success", "planning_safe", "planning_method", "nees",

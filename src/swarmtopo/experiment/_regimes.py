@@ -42,7 +42,7 @@ _RATES = ("correct", "confident_wrong", "uncertain", "confident")
 REGIME_GROUP_KEYS: tuple[str, ...] = (
     "group", "runs", "errors",
     *(f"{r}{s}" for r in _RATES for s in ("", "_rate", "_low", "_high")),
-    "mean_iou_correct", "iou_runs", "roadmap_cells_in_obstacles", "runs_with_roadmap_in_obstacles",
+    "mean_iou_correct", "iou_runs", "mean_keepout_iou_correct", "roadmap_cells_in_obstacles", "runs_with_roadmap_in_obstacles",
     "path_points_in_obstacles", "runs_with_path_points_in_obstacles",
 )
 
@@ -128,6 +128,9 @@ def _group(name: str, rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     ious = [v for v in ious if math.isfinite(v)]
     g["mean_iou_correct"] = sum(ious) / len(ious) if ious else math.nan
     g["iou_runs"] = len(ious)
+    keep = [_number(r.get("mean_keepout_iou", r.get("mean_iou"))) for r, c in zip(rows, correct) if c]
+    keep = [v for v in keep if math.isfinite(v)]
+    g["mean_keepout_iou_correct"] = sum(keep) / len(keep) if keep else math.nan
     for key, col in (("roadmap_cells_in_obstacles", "agvd_cells_in_obstacles"),
                      ("path_points_in_obstacles", "planning_points_in_obstacles")):
         amounts = [_number(r.get(col)) for r in rows]

@@ -19,7 +19,9 @@ __all__ = ["markdown_table", "regime_table", "write_results"]
 
 _FIGURE = "success_vs_robots.png"
 _LEGEND = ("Rates and means are over the seeds. *N_O correct*: the number of obstacles found equals the true "
-           "number; *map correct*: also the AGVD's loops enclose the true obstacles one to one; *AGVD error*: "
+           "number; *map correct*: also the AGVD's loops enclose the true obstacles one to one; *mean IoU*: of "
+           "the true obstacles with their best-matching obstacle of the map's best-estimate shapes "
+           "(`maps.npz` `estimate`); *AGVD error*: "
            "mean distance from the AGVD cells to the true GVD; *planning*: fraction of random start/goal pairs "
            "planned on the roadmap; *safe paths*: fraction of those paths free of collisions with the true "
            "obstacles; *free → obstacle*: fraction of the true free area the map takes for obstacle; "
@@ -69,7 +71,9 @@ _REGIME_LEGEND = (
     "intervals in brackets and the counts in parentheses. *N_O correct*: the number of obstacles found "
     "equals the true number; *confident & wrong*: the verdict is `confident` and the number is wrong; "
     "*uncertain*, *confident*: the build's verdict; *mean IoU*: mean over the runs whose number is right "
-    "of the mean IoU of the true obstacles with their best-matching segmented obstacle; *roadmap cells "
+    "of the mean IoU of the true obstacles with their best-matching obstacle of the map's best-estimate "
+    "shapes (`maps.npz` `estimate`); *keep-out IoU*: the same of the keep-out shapes (`obstacles`), which "
+    "hold the estimates and on which the roadmap is built; *roadmap cells "
     "in obstacles*: AGVD cells inside true obstacles, summed over the runs (runs with any in "
     "parentheses); *path points in obstacles*: points of the planned paths (waypoints and every half "
     "cell along them) inside true obstacles, summed (runs with any); *pairs planned*: the mean over the "
@@ -91,13 +95,14 @@ def _rate_cell(g: Mapping[str, Any], key: str) -> str:
 def regime_table(groups: Sequence[Mapping[str, Any]]) -> str:
     """The Markdown table of the regime report (the groups of :func:`regime_groups`)."""
     head = ["runs", "group", "N_O correct", "confident & wrong", "uncertain", "confident", "mean IoU (N_O correct)",
-            "roadmap cells in obstacles", "path points in obstacles", "pairs planned"]
+            "keep-out IoU", "roadmap cells in obstacles", "path points in obstacles", "pairs planned"]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
     for g in groups:
         err = f" ({g['errors']} error{'s' if g['errors'] != 1 else ''})" if g["errors"] else ""
         cells = [f"{g['runs']}{err}", str(g["group"])] + [
             _rate_cell(g, k) for k in ("correct", "confident_wrong", "uncertain", "confident")] + [
             f"{_md(g['mean_iou_correct'])} ({g['iou_runs']})" if g["iou_runs"] else "–",
+            _md(g["mean_keepout_iou_correct"]) if g["iou_runs"] else "–",
             f"{g['roadmap_cells_in_obstacles']} ({g['runs_with_roadmap_cells_in_obstacles']})",
             f"{g['path_points_in_obstacles']} ({g['runs_with_path_points_in_obstacles']})",
             _md(g["planning_success"], ".2f") if g["planning_runs"] else "–"]

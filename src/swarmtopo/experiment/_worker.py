@@ -26,7 +26,7 @@ from ._schema import build_params, sim_params
 __all__ = ["init_worker", "run_domain", "run_one"]
 
 #: The ``evaluation.json`` keys copied into a row as they are.
-_EVALUATION_COLUMNS = ("true_obstacles", "n_obstacles", "count_correct", "map_correct", "mean_iou",
+_EVALUATION_COLUMNS = ("true_obstacles", "n_obstacles", "count_correct", "map_correct", "mean_iou", "mean_keepout_iou",
                        "agvd_error_mean_m", "agvd_error_p95_m", "agvd_error_max_m", "agvd_cells",
                        "agvd_cells_in_obstacles", "agvd_min_clearance_m", "agvd_topology_ok", "planning_success",
                        "planning_safe", "planning_method", "nees", "free_as_obstacle_fraction",

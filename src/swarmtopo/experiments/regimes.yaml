@@ -1,4 +1,4 @@
-# The regime sweep (issue 9): a random domain and a random swarm regime per seed, on held-out seeds 12000-12199.
+# The regime sweep (issue 9): a random domain and a random swarm regime per seed, on held-out seeds 13000-13199.
 name: regimes
 description: >-
   How far the map can be trusted away from the paper's settings. Every seed gets a random domain
@@ -10,9 +10,10 @@ description: >-
   per m^2 of free area) spans from far below to far above the paper's 400. Each run is
   simulated, built with the default build and evaluated against the true map. Development uses
   seeds 0-99 (--seeds 0:100). The verdict is asked to resolve the generator's smallest obstacles
-  (smallest_obstacle 0.2 m). The README reports held-out seeds 12000-12199, run once with version
-  0.9's code, and seeds 11000-11199, run once with version 0.8's code (the same model: version
-  0.9 computes the cell integrals faster, to the same values). Seeds 10000-10199 were held out
+  (smallest_obstacle 0.2 m). The README reports held-out seeds 13000-13199, run once with version
+  0.10's code (version 0.9's count, verdict and roadmap, with best-estimate shapes), seeds
+  12000-12199, run once with version 0.9's code, and seeds 11000-11199, run once with version
+  0.8's code (the same model: version 0.9 computes the cell integrals faster, to the same values). Seeds 10000-10199 were held out
   for version 0.8 before the path-segment kernel (run once by default and once with
   thinnest_obstacle 0.1, the opt-in thin-obstacle model); seeds 9000-9199 were held out for
   version 0.7 and were development seeds of versions 0.8 and 0.9 after that;
@@ -35,7 +36,7 @@ regime: per-seed
 max_robot_seconds: 48000
 build:
   smallest_obstacle: 0.2  # the generator's smallest obstacle size (size[0]): the verdict must see it
-seeds: "12000:12200"
+seeds: "13000:13200"
 evaluation:
   pairs: 50
   seed: 0

@@ -31,6 +31,7 @@ from ._evidence import (
     not_assessed,
     paper_probability,
     scored_log,
+    shape_blur,
     tiles_probability,
 )
 from ._jit import JitClock
@@ -182,7 +183,7 @@ def _evidence_build(log: RobotLog, domain: Domain, grid: Grid, params: BuildPara
     with stages.stage("confidence", "confidence"):
         boot = evidence_bootstrap(tiles, pmap, barcode, cov, params)
     with stages.stage("segmentation", "segmentation"):
-        seg = evidence_segmentation(pmap, boot, cov, params)
+        seg = evidence_segmentation(pmap, boot, cov, params, shape_sigma_m=shape_blur(log, records, grid))
         hidden = evidence_hidden(pmap, boot, seg, cov, params)
         assessment = evidence_assessment(boot, seg, cov, pmap, params, duration_s=log_duration(log), hidden=hidden)
         if hidden is not None:

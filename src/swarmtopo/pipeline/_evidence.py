@@ -11,7 +11,8 @@ Each phase is a plain function of explicit data, so that each can be tested alon
 2. :func:`evidence_topology`: the barcode of ``p_free`` with the cells of every bar;
 3. :func:`evidence_bootstrap`: the bootstrap over robot groups (``sigma_p``, each feature's
    ``q``) and the significant features;
-4. :func:`evidence_segmentation`: the explored significant features grown to their edges, the
+4. :func:`evidence_segmentation`: the explored significant features grown to their edges (the
+   keep-out shapes, and with :func:`shape_blur` the best-estimate shapes), the
    walls, and the unknown cells (three-state map), among them the candidate holes that were not
    counted (:func:`candidate_holes`), so that the roadmap keeps out of them;
    :func:`evidence_hidden`: the free cells where an obstacle of the smallest width may hide
@@ -50,6 +51,7 @@ from ..probability import (
     Coverage,
     ProbabilityMap,
     ScoreTiles,
+    blur_sigma,
     coverage_map,
     path_segments,
     probability_map,
@@ -63,7 +65,7 @@ from ._result import Assessment, ObstacleReport, obstacle_reports
 
 __all__ = ["NOT_ASSESSED", "candidate_holes", "evidence_assessment", "evidence_bootstrap", "evidence_hidden",
            "evidence_probability", "evidence_segmentation", "evidence_topology", "log_duration", "map_coverage",
-           "not_assessed", "paper_probability", "scored_log", "tiles_probability"]
+           "not_assessed", "paper_probability", "scored_log", "shape_blur", "tiles_probability"]
 
 #: The reason given by builds without a confidence model.
 NOT_ASSESSED = {
@@ -154,14 +156,26 @@ def candidate_holes(boot: FeatureBootstrap, delta_max: float, risk: float) -> tu
 
 
 def evidence_segmentation(pmap: ProbabilityMap, boot: FeatureBootstrap, coverage: Coverage,
-                          params: BuildParams) -> Segmentation:
+                          params: BuildParams, *, shape_sigma_m: float | None = None) -> Segmentation:
     """Phase 4: the three-state segmentation of the significant features (explored, grown), with
-    the :func:`candidate_holes` grown as obstacles are and made unknown."""
+    the :func:`candidate_holes` grown as obstacles are and made unknown; with `shape_sigma_m`
+    (:func:`shape_blur`) the best-estimate shapes as well (``Segmentation.estimate``)."""
     topo = params.topology
     return segment_features(pmap.p_free, boot.features, score=pmap.score, coverage=coverage.coverage,
                             sigma_eff_m=coverage.sigma_eff_m, grid=pmap.grid, level=params.confidence.level,
                             delta_min=topo.delta_min, delta_max=topo.delta_max,
-                            candidates=candidate_holes(boot, topo.delta_max, params.confidence.risk))
+                            candidates=candidate_holes(boot, topo.delta_max, params.confidence.risk),
+                            shape_sigma_m=shape_sigma_m)
+
+
+def shape_blur(log: RobotLog, records: RobotLog, grid: Grid) -> float | None:
+    """The blur of the true edges in the score, for the best-estimate shapes: the log's own
+    records' (:func:`~swarmtopo.probability.blur_sigma`) when the score integrates path segments
+    (`records` is not `log`: a segment's spread along the path follows the robot, it does not
+    blur its edge); else None (the keep-out shapes are the estimate)."""
+    if records is log or len(log) == 0:
+        return None
+    return blur_sigma(log.cov, grid.resolution)
 
 
 def evidence_hidden(pmap: ProbabilityMap, boot: FeatureBootstrap, seg: Segmentation, coverage: Coverage,

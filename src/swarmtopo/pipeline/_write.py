@@ -81,6 +81,7 @@ def _write_maps(result: MapResult, folder: Path) -> None:
         "sites": result.agvd.labels.astype(np.int32),
         "coverage": (np.ones(result.p_free.shape) if result.coverage is None else result.coverage).astype(np.float64),
         "state": (seg.state if result.state is None else result.state).astype(np.int8),
+        "estimate": seg.estimate.astype(np.int32),
     })
 
 

@@ -182,12 +182,14 @@ def _truth_outline(ax: Axes, truth: Domain | np.ndarray, grid: Grid) -> None:
 
 def plot_segmentation(labels: np.ndarray, grid: Grid, ax: Axes | None = None, *,
                       boundary: np.ndarray | None = None, truth: Domain | np.ndarray | None = None,
-                      title: str | None = None, legend: bool = True) -> Axes:
+                      title: str | None = None, legend: bool = True, estimate: np.ndarray | None = None) -> Axes:
     """Segmented obstacles (the paper's Fig. 7): one colour per obstacle, boundaries in black.
 
     Wall-attached low-probability cells (label -1) are grey. With `truth` (the true domain, or
-    the true occupancy (ny, nx) bool on `grid`) the true obstacles are outlined in red. The
-    legend names the colours (the first obstacles, then a count) and sits beside the map.
+    the true occupancy (ny, nx) bool on `grid`) the true obstacles are outlined in red. With
+    `estimate` (``maps.npz["estimate"]``, (ny, nx) int: the best-estimate shapes inside the
+    keep-out shapes `labels`) the cells of `labels` outside it, the keep-out margin, are pale.
+    The legend names the colours (the first obstacles, then a count) and sits beside the map.
     """
     from matplotlib.colors import ListedColormap  # lazy: heavy, optional for the library
     from matplotlib.patches import Patch  # lazy: heavy, optional for the library
@@ -199,6 +201,11 @@ def plot_segmentation(labels: np.ndarray, grid: Grid, ax: Axes | None = None, *,
     img = display_raster(np.where(labels < 0, 0, labels + 1), "pick")
     ax.imshow(img, origin="lower", extent=grid.extent, cmap=ListedColormap(colours), vmin=-0.5,
               vmax=n + 1.5, interpolation="nearest")
+    margin = None if estimate is None else (labels > 0) & (np.asarray(estimate) == 0)
+    if margin is not None and margin.any():
+        pale = display_raster(margin, "any")
+        ax.imshow(np.ma.masked_where(~pale, np.ones(pale.shape, dtype=np.float32)), origin="lower",
+                  extent=grid.extent, cmap=ListedColormap(["white"]), alpha=_MARGIN_ALPHA, interpolation="nearest")
     if boundary is not None:
         bnd = display_raster(boundary != 0, "any")
         b = np.ma.masked_where(~bnd, np.ones(bnd.shape, dtype=np.float32))
@@ -212,12 +219,18 @@ def plot_segmentation(labels: np.ndarray, grid: Grid, ax: Axes | None = None, *,
             handles.append(Patch(color="white", label=f"... {n - _LEGEND_OBSTACLES} more"))
         if (labels < 0).any():
             handles.append(Patch(color=colours[0], label="attached to the wall"))
+        if margin is not None and margin.any():
+            handles.append(Patch(facecolor=(1.0, 1.0, 1.0), edgecolor="grey", label="keep-out margin (pale)"))
         if boundary is not None:
             handles.append(Patch(color="black", label="obstacle boundary"))
         handles += ax.get_legend_handles_labels()[0]
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize=7)
     finish_axes(ax, grid, title if title is not None else f"segmented obstacles ({n})")
     return ax
+
+
+#: Opacity of the white wash over the keep-out margin of :func:`plot_segmentation`.
+_MARGIN_ALPHA = 0.6
 
 
 def _draw_obstacles(ax: Axes, obstacles: np.ndarray, grid: Grid) -> None:

@@ -61,7 +61,7 @@ cell x every sample, Owen's T) lives with the tests, in
 """
 
 from ._bvn import bivariate_normal_cdf
-from ._coverage import Coverage, coverage_map, median_step
+from ._coverage import Coverage, blur_sigma, coverage_map, median_step
 from ._kernels import MIN_MASS, P_CAP
 from ._map import (
     ProbabilityMap,
@@ -88,6 +88,7 @@ __all__ = [
     "ProbabilityParams",
     "ScoreTiles",
     "bivariate_normal_cdf",
+    "blur_sigma",
     "cell_probabilities",
     "coverage_map",
     "median_step",

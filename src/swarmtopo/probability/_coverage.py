@@ -21,7 +21,7 @@ from ..grid import Grid
 from ._checks import check_grid, check_score, sample_parameters
 from ._tiles import _robot_ids
 
-__all__ = ["Coverage", "coverage_map", "median_step"]
+__all__ = ["Coverage", "blur_sigma", "coverage_map", "median_step"]
 
 #: Kernel truncation of the smoothing, in standard deviations (scipy's default).
 _TRUNCATE = 4.0
@@ -52,6 +52,44 @@ class Coverage:
     scale_m: float
     expected: np.ndarray
     footprint_cells: float
+
+
+def _blur(sig: np.ndarray, h: float) -> float:
+    """``max(sqrt(2) median(sig), h / sqrt(2 pi))`` (just the floor for no records)."""
+    return max(math.sqrt(2.0) * float(np.median(sig)) if sig.size else 0.0, h / math.sqrt(2.0 * math.pi))
+
+
+def blur_sigma(covs: np.ndarray, resolution: float) -> float:
+    """The blur ``sqrt(2) * median_k sigma_k`` of records of covariances `covs`, metres.
+
+    ``sigma_k = sqrt((Sxx + Syy) / 2)`` is record ``k``'s axis-averaged standard deviation. A
+    record's mean is off the true position by an error of about its own covariance, and its
+    kernel spreads it by the same again: the score of records at the true positions ``x_k`` is on
+    average ``sum_k N(x; x_k, 2 Sigma_k)``, so its edges are the true edges blurred by a Gaussian of
+    about ``sqrt(2) sigma`` (at least ``h / sqrt(2 pi)``, a cell's own spread). This is
+    ``Coverage.sigma_eff_m`` of the same records (:func:`coverage_map`).
+
+    Parameters
+    ----------
+    covs : (K, 2, 2) ndarray of float64
+        Covariances, square metres (checked: symmetric PSD).
+    resolution : float
+        Cell size ``h``, metres.
+
+    Returns
+    -------
+    float
+        Metres.
+
+    Examples
+    --------
+    >>> covs = np.array([np.eye(2) * 0.01 ** 2] * 3)
+    >>> round(blur_sigma(covs, 0.002), 5)
+    0.01414
+    """
+    c = np.asarray(covs, dtype=np.float64)
+    _, _, sx, sy, _ = sample_parameters(np.zeros((c.shape[0] if c.ndim == 3 else 0, 2)), c)
+    return _blur(np.sqrt(0.5 * (sx * sx + sy * sy)), float(resolution))
 
 
 def median_step(means: np.ndarray, robot: np.ndarray, t: np.ndarray) -> float:
@@ -186,7 +224,7 @@ def coverage_map(score: np.ndarray, means: np.ndarray, covs: np.ndarray, robot: 
     tt = check_array(t, "t", shape=(K,), dtype="float64", finite=True)
     h = grid.resolution
     sig = np.sqrt(0.5 * (sx * sx + sy * sy))
-    sigma_eff = max(math.sqrt(2.0) * float(np.median(sig)) if K else 0.0, h / math.sqrt(2.0 * math.pi))
+    sigma_eff = _blur(sig, h)
     step = median_step(np.stack([mx, my], axis=1), rid, tt) if K else 0.0
     L = max(2.0 * sigma_eff, step)
     with np.errstate(divide="ignore", over="ignore"):

@@ -137,14 +137,16 @@ def _homology_figures(summary: Mapping[str, Any], p_free: np.ndarray, grid: Grid
 
 
 def _segmentation_figure(obstacles: np.ndarray, grid: Grid, boundary: np.ndarray | None,
-                         domain: Domain | None) -> ReportFigure:
+                         domain: Domain | None, estimate: np.ndarray | None = None) -> ReportFigure:
     fig, ax = _subplots(figsize=(7.6, 6))
     plot.plot_segmentation(obstacles, grid, ax, boundary=None if boundary is None else np.asarray(boundary),
-                           truth=domain)
+                           truth=domain, estimate=None if estimate is None else np.asarray(estimate))
     truth = " The true obstacles are outlined in red." if domain is not None else ""
+    margin = (" The pale cells are the keep-out margin: the roadmap keeps out of them, but they lie outside "
+              "the best estimate of the obstacle's shape." if estimate is not None else "")
     return ReportFigure("segmentation", "Segmented obstacles (Fig. 7)",
                         "One colour per segmented obstacle, boundaries in black, wall-attached "
-                        "low-probability cells in grey." + truth, _png(fig))
+                        "low-probability cells in grey." + margin + truth, _png(fig))
 
 
 def _wave_figure(maps: Mapping[str, np.ndarray], grid: Grid, obstacles: np.ndarray,
@@ -308,7 +310,7 @@ def report_figures(summary: Mapping[str, Any], maps: Mapping[str, np.ndarray], *
     if "coverage" in maps and summary.get("source", "log") == "log":
         figs.append(_coverage_figure(np.asarray(maps["coverage"], dtype=np.float64), grid, summary))
     figs += _homology_figures(summary, p_free, grid)
-    figs.append(_segmentation_figure(obstacles, grid, maps.get("boundary"), domain))
+    figs.append(_segmentation_figure(obstacles, grid, maps.get("boundary"), domain, maps.get("estimate")))
     if "state" in maps:
         figs.append(_state_figure(np.asarray(maps["state"]), grid, summary))
     wave = _wave_figure(maps, grid, obstacles, agvd)

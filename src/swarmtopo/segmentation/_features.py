@@ -52,7 +52,8 @@ GROW_PASSES = 3
 def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, score: np.ndarray,
                      coverage: np.ndarray, sigma_eff_m: float, grid: Grid, level: float = 0.99,
                      delta_min: float = TopologyParams.delta_min, delta_max: float = TopologyParams.delta_max,
-                     uncertain: Sequence[int] | None = None, candidates: Sequence[int] = ()) -> Segmentation:
+                     uncertain: Sequence[int] | None = None, candidates: Sequence[int] = (),
+                     shape_sigma_m: float | None = None) -> Segmentation:
     """Segment the obstacles of the significant H1 features, with walls and unknown space.
 
     Parameters
@@ -90,14 +91,23 @@ def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, sco
         unknown space they are explored (``explored_state`` gives them back as free) and are
         left out of ``unknown_regions``: their doubt is in the count's distribution already.
         Default ``()``.
+    shape_sigma_m : float, optional, keyword-only
+        The blur of the true edges in the score, metres (``> 0``): for the evidence build the
+        records' own ``sqrt(2) sigma`` (:func:`~swarmtopo.probability.blur_sigma` of the log),
+        smaller than `sigma_eff_m` when that is the blur of path segments. When given, a
+        second growth fits each region's edge with this blur (and the same smoothing), and its
+        result, within the grown region of the same label, is ``Segmentation.estimate``: the
+        best estimate of each obstacle's shape, while ``labels`` stay the keep-out shapes the
+        roadmap is built on (see Notes, 5). Default None: ``estimate`` is ``labels``.
 
     Returns
     -------
     Segmentation
         ``labels`` ``1..N`` the grown obstacles of the explored significant features (numbered
         by lowest flat index, ``feature_index`` naming each one's feature), -1 the explored wall
-        regions, ``state`` 0/1/2, ``unknown_regions``, ``core`` the obstacles before growth and
-        ``alpha = 1 - w``, the wall threshold, and ``candidates`` the grown candidate holes.
+        regions, ``state`` 0/1/2, ``unknown_regions``, ``core`` the obstacles before growth,
+        ``estimate`` the best-estimate shapes and ``alpha = 1 - w``, the wall threshold, and
+        ``candidates`` the grown candidate holes.
 
     Raises
     ------
@@ -132,6 +142,15 @@ def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, sco
        seeds 0-99, blocking the grown candidate holes of ``q >= 0.1`` as well cut the roadmap cells
        inside true obstacles from 719 to 449 and the planned-path points inside them from 32,736
        to 19,468.)
+    5. *Two shapes.* The keep-out shape (``labels``) is fitted with the blur `sigma_eff_m`, for
+       path segments ``2 sigma^2 + d^2 / 12`` with ``d`` the step: the segment's spread along
+       the path counted as blur across the edge, the worst orientation. But a segment's spread
+       follows the robot's path (its true positions between the two records), so against the
+       true edge the score is blurred only by the records' error and their kernel,
+       ``2 sigma^2`` (`shape_sigma_m`). A fit with the larger blur explains the soft edge with
+       a larger shape: on the regime sweep's development seeds 9000-9199 (36 paper-like runs
+       whose count was right, 145 obstacles) the keep-out shapes cover 94 % of the true cells
+       with 79 % precision. The roadmap keeps this margin; the ``estimate`` drops it.
 
     Examples
     --------
@@ -146,6 +165,8 @@ def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, sco
     (1, (0,), [0, 1])
     """
     values, sc, cov, sigma, lv = _check(p_free, score, coverage, sigma_eff_m, grid, level, delta_min, delta_max)
+    shape_sigma = sigma if shape_sigma_m is None else check_number(shape_sigma_m, "shape_sigma_m", low=0.0,
+                                                                   low_open=True)
     feats = _check_features(features, grid)
     h = grid.resolution
     smooth = smoothed_score(sc, SMOOTH_SIGMAS * sigma / h)
@@ -166,14 +187,24 @@ def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, sco
              | np.concatenate([[False], ~ok_c])[cands.ids] | doubt)
     lam = np.concatenate([lam_f[ok_f], lam_w[ok_w], lam_c[ok_c]])
     index = np.arange(lam.size)
-    grown = grow_to_edge(growing.astype(np.int32), lam, cov, smooth, ring_cells=ring, quantile=RING_QUANTILE,
-                         reach_cells=REACH_SIGMAS * sigma / h, avoid=avoid, interior=(index < n_f) | (index >= n_f + n_w),
-                         iterations=GROW_PASSES, sigma_cells=BLUR_SMOOTHED * sigma / h)
+
+    def grown_with(blur_m: float) -> np.ndarray:
+        """The regions grown with the fit's blur `blur_m` (the smoothed score's, metres)."""
+        return grow_to_edge(growing.astype(np.int32), lam, cov, smooth, ring_cells=ring, quantile=RING_QUANTILE,
+                            reach_cells=REACH_SIGMAS * sigma / h, avoid=avoid,
+                            interior=(index < n_f) | (index >= n_f + n_w), iterations=GROW_PASSES,
+                            sigma_cells=blur_m / h)
+
+    grown = grown_with(BLUR_SMOOTHED * sigma)
+    # the records' blur and the smoothing add in quadrature
+    estimate = None if shape_sigma_m is None else grown_with(math.hypot(shape_sigma, SMOOTH_SIGMAS * sigma))
     owners = np.asarray(cores.owner, dtype=np.int64)[ok_f]
     held = grown > n_f + n_w
     grown = np.where(held, 0, grown)
+    if estimate is not None:
+        estimate = np.where(estimate == grown, grown, 0)
     return assemble(grown, np.where(growing > n_f + n_w, 0, growing), owners, avoid, cov, lv, grid, alpha=1.0 - w,
-                    candidates=held)
+                    candidates=held, estimate=estimate)
 
 
 @dataclass(frozen=True)
@@ -267,7 +298,8 @@ def explored(cores: Cores, coverage: np.ndarray, smooth: np.ndarray, ring_cells:
 
 
 def assemble(grown: np.ndarray, core: np.ndarray, owners: np.ndarray, unexplored: np.ndarray, coverage: np.ndarray,
-             level: float, grid: Grid, *, alpha: float, candidates: np.ndarray | None = None) -> Segmentation:
+             level: float, grid: Grid, *, alpha: float, candidates: np.ndarray | None = None,
+             estimate: np.ndarray | None = None) -> Segmentation:
     """Phase 5: the :class:`Segmentation` of the grown regions.
 
     Parameters
@@ -285,6 +317,9 @@ def assemble(grown: np.ndarray, core: np.ndarray, owners: np.ndarray, unexplored
     candidates : (ny, nx) ndarray of bool, optional
         The grown candidate holes (not in `grown`): unknown in ``state``, left out of the unknown
         regions.
+    estimate : (ny, nx) ndarray of int, optional
+        The best-estimate regions, numbered as `grown` and within it (``estimate`` of the
+        result; default: `grown`).
     """
     n_f = int(owners.size)
     held = np.zeros(grown.shape, dtype=bool) if candidates is None else np.asarray(candidates, dtype=bool)
@@ -304,11 +339,12 @@ def assemble(grown: np.ndarray, core: np.ndarray, owners: np.ndarray, unexplored
     boundary = np.where(obstacle_boundary(labels != 0), labels, 0).astype(np.int32)
     regions, region_labels = unknown_regions(unknown, coverage, grid)
     held = held & ~unknown
-    for a in (labels, boundary, state, region_labels, core_labels, held):
+    best = labels if estimate is None else lut[np.asarray(estimate)]
+    for a in (labels, boundary, state, region_labels, core_labels, held, best):
         a.setflags(write=False)
     return Segmentation(labels=labels, boundary=boundary, n_obstacles=n_f, alpha=float(alpha), state=state,
                         feature_index=tuple(int(owners[i]) for i in order), unknown_regions=regions,
-                        unknown_labels=region_labels, core=core_labels, candidates=held)
+                        unknown_labels=region_labels, core=core_labels, candidates=held, estimate=best)
 
 
 def unknown_regions(unknown: np.ndarray, coverage: np.ndarray, grid: Grid

@@ -94,6 +94,11 @@ class Segmentation:
         ``state``, so that the roadmap keeps out of them, but not in ``unknown_regions`` or
         ``unknown_labels`` (the count's distribution and the verdict's detection power carry
         their doubt). Default all False. Read-only.
+    estimate : ndarray, shape (ny, nx), int32
+        The best estimate of each obstacle's shape, labelled as ``labels`` and within them
+        (``labels`` are the keep-out shapes the roadmap is built on, grown by the margin of the
+        path segments' spread; :func:`~swarmtopo.segmentation.segment_features`, Notes 5).
+        Default: ``labels``. Read-only.
     """
 
     labels: np.ndarray
@@ -106,8 +111,11 @@ class Segmentation:
     unknown_labels: np.ndarray = field(default=None)  # type: ignore[arg-type]  # filled in __post_init__
     core: np.ndarray | None = None
     candidates: np.ndarray = field(default=None)  # type: ignore[arg-type]  # filled in __post_init__
+    estimate: np.ndarray = field(default=None)  # type: ignore[arg-type]  # filled in __post_init__
 
     def __post_init__(self) -> None:
+        if self.estimate is None:
+            object.__setattr__(self, "estimate", self.labels)
         if self.state is None:
             object.__setattr__(self, "state", _read_only((np.asarray(self.labels) != 0).astype(np.int8)))
         if self.unknown_labels is None:
