@@ -7,8 +7,9 @@ runs after a warm-up (compiled kernels loaded).
 - paper build: the probability map (Eq. 2), its persistent homology and the threshold
   segmentation;
 - trust work: the per-robot-group score tiles, the coverage map, the barcode with cells, the
-  bootstrap over robot groups (``--bootstrap`` resamples, default 50) and the hidden-obstacle
-  scan (on the free cells of the threshold segmentation);
+  bootstrap over robot groups (``--bootstrap`` resamples, default 50), the hidden-obstacle
+  scan (on the free cells of the threshold segmentation) and the feature segmentation with its
+  two shapes (keep-out and best estimate) in place of the threshold segmentation;
 - the evidence build computes the tiles instead of the probability map (their sum is the score),
   so it costs the paper build minus the probability map plus the trust work; its default kernel
   integrates path segments (wider records than Eq. 2's points);
@@ -31,10 +32,17 @@ from _timing import time_call  # beside this script
 
 from swarmtopo.confidence import ConfidenceParams, bootstrap_features, hidden_obstacles
 from swarmtopo.domain import domain_grid, load_domain
-from swarmtopo.probability import coverage_map, path_segments, probability_map, rescale_score, robot_score_tiles
+from swarmtopo.probability import (
+    blur_sigma,
+    coverage_map,
+    path_segments,
+    probability_map,
+    rescale_score,
+    robot_score_tiles,
+)
 from swarmtopo.probability._kernels import SERIES_RHO
 from swarmtopo.probability._records import accumulate_score, prepare_records
-from swarmtopo.segmentation import segment_obstacles
+from swarmtopo.segmentation import segment_features, segment_obstacles
 from swarmtopo.swarm import SimulationParams, simulate
 from swarmtopo.topology import persistent_homology
 
@@ -82,6 +90,15 @@ def main() -> None:
         confidence=params.confidence, risk=params.risk))
     # the default kernel integrates path segments: as many records, wider (the path's spread)
     paths = path_segments(log.mean, log.cov, log.robot, log.t, max_gap_s=2.0)
+
+    def features(shape_sigma_m: float | None) -> object:
+        """The evidence build's segmentation, with the path segments' blur (and the records' for the estimate)."""
+        return segment_features(p, boot.features, score=score, coverage=cov.coverage,
+                                sigma_eff_m=blur_sigma(paths.cov, grid.resolution), grid=grid,
+                                shape_sigma_m=shape_sigma_m)
+
+    keep_only, _ = time_call(repeat=r, fn=lambda: features(None))
+    t["feature segmentation"], _ = time_call(repeat=r, fn=lambda: features(blur_sigma(log.cov, grid.resolution)))
     seg_tiles, _ = time_call(repeat=r, fn=lambda: robot_score_tiles(paths.mean, paths.cov, paths.robot, grid))
     # opt-in (--thinnest-obstacle): the same scan with bars half the width thick, at 8 orientations
     bars, _ = time_call(repeat=r, fn=lambda: hidden_obstacles(
@@ -91,7 +108,8 @@ def main() -> None:
 
     paper = t["probability map"] + t["persistent homology"] + t["segmentation"]
     paper_08 = paper - new_map + old_map
-    trust = t["score tiles"] + t["coverage"] + t["barcode with cells"] + t["bootstrap"] + t["hidden-obstacle scan"]
+    trust = (t["score tiles"] + t["coverage"] + t["barcode with cells"] + t["bootstrap"] + t["hidden-obstacle scan"]
+             + t["feature segmentation"] - t["segmentation"])
     evidence = paper - t["probability map"] + trust
     default = evidence - t["score tiles"] + seg_tiles
     thin = default - t["hidden-obstacle scan"] + bars
@@ -100,10 +118,14 @@ def main() -> None:
     for name, sec in t.items():
         print(f"  {name:<22s} {sec:8.3f} s")
     print(f"  {'path-segment tiles':<22s} {seg_tiles:8.3f} s  (the default kernel's tiles)")
+    print(f"  {'keep-out shapes only':<22s} {keep_only:8.3f} s  (the feature segmentation without the best-estimate "
+          f"shapes: those cost {t['feature segmentation'] - keep_only:.3f} s, "
+          f"{t['feature segmentation'] / keep_only:.2f}x)")
     print(f"  {'paper build':<22s} {paper:8.3f} s  (probability map + persistent homology + segmentation)")
     print(f"  {'paper build, 0.8':<22s} {paper_08:8.3f} s  (its probability map with the 0.8 cell integrals: "
           f"{old_map:.3f} s against {new_map:.3f} s, {old_map / new_map:.1f}x)")
-    print(f"  {'trust work':<22s} {trust:8.3f} s  (tiles + coverage + barcode with cells + bootstrap + scan)")
+    print(f"  {'trust work':<22s} {trust:8.3f} s  (tiles + coverage + barcode with cells + bootstrap + scan + the "
+          "feature segmentation instead of the threshold one)")
     print(f"  {'evidence build':<22s} {default:8.3f} s  (the default: path-segment tiles instead of the map)")
     print(f"  ratio evidence build / 0.8 paper build: {default / paper_08:.2f}x   (goal: <= 3x)")
     print(f"  ratio evidence build / paper build:     {default / paper:.2f}x   (the paper build got "

@@ -282,7 +282,8 @@ _POINT = _list(_num(), length=2)
 _GRID = _map({"resolution": _num(low=0.0), "origin": _POINT, "shape": _list(_int(low=1), length=2)},
              required=("resolution", "origin", "shape"))
 _BAR = _map({"dim": _int(low=0), "birth": _num(), "death": _num(null=True, inf=True)}, required=("dim", "birth", "death"))
-_OBSTACLE = _map({"label": _int(), "centroid": _POINT, "area_m2": _num(low=0.0), "confidence": _num(null=True)},
+_OBSTACLE = _map({"label": _int(), "centroid": _POINT, "area_m2": _num(low=0.0), "confidence": _num(null=True),
+                  "estimate_area_m2": _num(low=0.0)},
                  required=("label", "centroid"))
 _REGION = _map({"label": _int(), "bbox": _list(_num(), length=4), "area_m2": _num(low=0.0), "mean_coverage": _num(null=True)},
                required=("label", "bbox"))

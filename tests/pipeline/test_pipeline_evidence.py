@@ -326,3 +326,13 @@ def test_an_estimate_labelling_too_many_obstacles_is_refused(evidence, tmp_path)
     np.savez_compressed(out / "maps.npz", **arrays)
     with pytest.raises(ParameterError, match="'estimate' labels obstacle"):
         load_maps(out)
+
+
+def test_each_obstacle_reports_the_area_of_its_estimate(evidence, paper):
+    result, summary, maps = evidence
+    h2 = result.grid.resolution ** 2
+    for o in summary["obstacles"]:
+        cells = np.count_nonzero(maps["estimate"] == o["label"])
+        assert o["estimate_area_m2"] == pytest.approx(cells * h2, rel=1e-12)
+        assert 0.0 < o["estimate_area_m2"] <= o["area_m2"]
+    assert all("estimate_area_m2" not in o for o in paper[1]["obstacles"])

@@ -108,11 +108,14 @@ def test_report_shows_the_verdict_coverage_state_and_each_obstacles_confidence(b
         assert html.escape(summary["reason"]) in verdict
     if summary["advice"]:
         assert html.escape(summary["advice"]) in verdict
+    assert "area, best estimate [m²]</th><th>area, keep-out [m²]" in verdict
     rows = re.findall(r"<tr><td class=num>(\d+)</td><td class=num>([-\d.]+), ([-\d.]+)</td><td class=num>([\d.]+)</td>"
-                      r"<td class=num>([^<]+)</td></tr>", verdict)
+                      r"<td class=num>([\d.]+)</td><td class=num>([^<]+)</td></tr>", verdict)
     assert summary["obstacles"] and [int(r[0]) for r in rows] == [o["label"] for o in summary["obstacles"]]
     for r, o in zip(rows, summary["obstacles"]):
-        assert float(r[4]) == pytest.approx(o["confidence"], rel=1e-5)
+        assert float(r[3]) == pytest.approx(o["estimate_area_m2"], abs=5e-5)
+        assert float(r[4]) == pytest.approx(o["area_m2"], abs=5e-5)
+        assert float(r[5]) == pytest.approx(o["confidence"], rel=1e-5)
     for k, p in summary["n_obstacles_distribution"].items():
         tag = " (reported)" if int(k) == summary["n_obstacles"] else ""
         assert f"<tr><td class=num>{k}{tag}</td><td class=num>{float(p):.4f}</td></tr>" in verdict

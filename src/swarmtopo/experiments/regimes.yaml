@@ -13,10 +13,11 @@ description: >-
   (smallest_obstacle 0.2 m). The README reports held-out seeds 13000-13199, run once with version
   0.10's code (version 0.9's count, verdict and roadmap, with best-estimate shapes), seeds
   12000-12199, run once with version 0.9's code, and seeds 11000-11199, run once with version
-  0.8's code (the same model: version 0.9 computes the cell integrals faster, to the same values). Seeds 10000-10199 were held out
-  for version 0.8 before the path-segment kernel (run once by default and once with
-  thinnest_obstacle 0.1, the opt-in thin-obstacle model); seeds 9000-9199 were held out for
-  version 0.7 and were development seeds of versions 0.8 and 0.9 after that;
+  0.8's code (the same model: version 0.9 computes the cell integrals faster, to the same
+  values). Seeds 10000-10199 were held out for version 0.8 before the path-segment kernel (run
+  once by default and once with thinnest_obstacle 0.1, the opt-in thin-obstacle model); seeds
+  9000-9199 were held out for version 0.7 and were development seeds of versions 0.8 to 0.10
+  after that;
   seeds 8000-8199 were held out for version 0.6 and seeds 8000-8099 were development seeds of
   version 0.7 after that; 7000-7199 were held out for version 0.5 (run at three roadmap
   risks) and were development seeds of version 0.6 after that; 6000-6199 (before the candidate holes were

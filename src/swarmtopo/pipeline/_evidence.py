@@ -229,7 +229,9 @@ def evidence_assessment(boot: FeatureBootstrap, seg: Segmentation, coverage: Cov
     power = None if detection is None else detection.power
     v = verdict(evidence, seg.unknown_regions, duration_s=duration_s, params=cp, sigma_p=boot.sigma_p,
                 blur_fwhm_m=blur, detection=power)
-    obstacles = tuple(ObstacleReport(o.label, o.centroid, o.area_m2, float(o.q)) for o in v.obstacles)
+    best = np.bincount(np.maximum(seg.estimate, 0).ravel(), minlength=seg.n_obstacles + 1) * grid.resolution ** 2
+    obstacles = tuple(ObstacleReport(o.label, o.centroid, o.area_m2, float(o.q), float(best[o.label]))
+                      for o in v.obstacles)
     model: dict[str, Any] = {
         "sigma_p": boot.sigma_p,
         "persistence_threshold": boot.pi_star,

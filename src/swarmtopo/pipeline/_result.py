@@ -35,21 +35,29 @@ class ObstacleReport:
     centroid : (float, float)
         Mean of its cells' centres, ``(x, y)`` in metres.
     area_m2 : float
-        Number of its cells times the cell area, m^2.
+        Number of its cells times the cell area, m^2 (of the keep-out shape, ``maps.npz``
+        ``obstacles``).
     confidence : float or None
         Probability that it is a real obstacle (the bootstrap's ``q_f`` of its feature); None when
         the build has no confidence model.
+    estimate_area_m2 : float or None
+        The area of its best-estimate shape (``maps.npz`` ``estimate``), m^2; None (left out of
+        :meth:`to_dict`) for builds without one.
     """
 
     label: int
     centroid: tuple[float, float]
     area_m2: float
     confidence: float | None
+    estimate_area_m2: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """``{label, centroid: [x, y], area_m2, confidence}``."""
-        return {"label": self.label, "centroid": [self.centroid[0], self.centroid[1]], "area_m2": self.area_m2,
-                "confidence": self.confidence}
+        """``{label, centroid: [x, y], area_m2, confidence}``, and ``estimate_area_m2`` when known."""
+        out: dict[str, Any] = {"label": self.label, "centroid": [self.centroid[0], self.centroid[1]],
+                               "area_m2": self.area_m2, "confidence": self.confidence}
+        if self.estimate_area_m2 is not None:
+            out["estimate_area_m2"] = self.estimate_area_m2
+        return out
 
 
 @dataclass(frozen=True)
@@ -136,7 +144,7 @@ def obstacle_reports(labels: np.ndarray, grid: Grid, confidences: dict[int, floa
     >>> g = Grid(resolution=0.5, origin=(0.0, 0.0), shape=(3, 3))
     >>> lab = np.zeros((3, 3), dtype=np.int32); lab[1, 1:] = 1
     >>> obstacle_reports(lab, g)[0]
-    ObstacleReport(label=1, centroid=(1.0, 0.75), area_m2=0.5, confidence=None)
+    ObstacleReport(label=1, centroid=(1.0, 0.75), area_m2=0.5, confidence=None, estimate_area_m2=None)
     """
     n = int(max(0, labels.max(initial=0)))
     if n == 0:
