@@ -61,7 +61,7 @@ def write_build_figures(result: MapResult, fig_dir: str | Path) -> list[Path]:
         written.append(save_figure(fig, fig_dir / "barcode.png"))
     fig, ax = plt.subplots(figsize=(7.6, 6), constrained_layout=True)
     plot_segmentation(result.segmentation.labels, result.grid, ax, boundary=result.segmentation.boundary,
-                      truth=truth if result.source == "log" else None)
+                      truth=truth if result.source == "log" else None, estimate=result.segmentation.estimate)
     written.append(save_figure(fig, fig_dir / "segmentation.png"))
     fig, ax = plt.subplots(figsize=(6, 6), constrained_layout=True)
     plot_agvd(result.agvd.mask, result.grid, ax, obstacles=result.segmentation.labels,
