@@ -146,6 +146,19 @@ def test_the_iou_is_the_estimates_and_the_keep_out_iou_the_obstacles():
         evaluate_map(keep, truth.gvd, truth, planner=None, estimate=est[:-1])
 
 
+def test_planner_cells_in_obstacles_count_the_true_cells_plans_may_cross():
+    occ, grid = _two_squares()
+    truth = ground_truth(occ, grid)
+    perfect = evaluate_map(np.clip(truth.labels, 0, None), truth.gvd, truth)
+    assert perfect.planner_cells_in_obstacles == 0
+    one = np.clip(truth.labels, 0, None).astype(np.int32)
+    one[one == 2] = 0  # obstacle 2 (8 x 8 cells) missed: every one of its cells is free in the map
+    missed = evaluate_map(one, truth.gvd & (truth.labels == 0), truth)
+    assert missed.planner_cells_in_obstacles == 64
+    assert evaluate_map(one, truth.gvd, truth, planner=None).planner_cells_in_obstacles is None
+    assert missed.to_dict()["planner_cells_in_obstacles"] == 64
+
+
 def test_n_obstacles_overrides_labels():
     occ, grid = _two_squares()
     truth = ground_truth(occ, grid)

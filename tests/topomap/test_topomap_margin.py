@@ -124,3 +124,22 @@ def test_lead_in_climbs_to_the_first_safe_cell_or_stalls():
     assert np.all(np.diff(clr[path]) > 0) and np.all(clr[path[:-1]] <= 2.0)
     assert lead_in(0, free, clr > 2.0, clr) == [0]  # already safe
     assert lead_in(13, free, clr > 9.0, clr) is None  # the corners are the highest cells: stalls there
+
+
+def test_safe_cells_are_the_free_cells_clear_of_the_margin(rooms):
+    """Against shapely's exact clearance of every cell centre (centres at the margin to 1e-9 m are
+    left out: the clearance field and shapely may round them either way)."""
+    tm = rooms[MARGIN]
+    grid = tm.grid
+    blocked = tm.blocked
+    xc, yc = grid.centers()
+    exact = _exact(np.column_stack([xc.ravel(), yc.ravel()]), blocked, grid).reshape(grid.shape)
+    safe = tm.safe_cells
+    assert safe.dtype == np.bool_ and safe.shape == grid.shape
+    assert not (safe & blocked).any()
+    clear = ~blocked & (exact > MARGIN + 1e-9)
+    near = np.abs(exact - MARGIN) < 1e-9
+    np.testing.assert_array_equal(safe[~near], clear[~near])
+    np.testing.assert_array_equal(rooms[0.0].safe_cells, ~blocked)
+    safe[0, 0] = not safe[0, 0]  # a copy: the planner's own cells do not change
+    assert tm.safe_cells[0, 0] != safe[0, 0]

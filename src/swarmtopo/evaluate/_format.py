@@ -41,6 +41,7 @@ def evaluation_rows(ev: Evaluation | Mapping[str, Any]) -> list[tuple[str, str]]
         ("mean IoU of the keep-out shapes", _fmt(g("mean_keepout_iou"))),
         ("AGVD error mean / p95 / max [m]", errors),
         ("AGVD cells in true obstacles", f"{d.get('agvd_cells_in_obstacles')} of {d.get('agvd_cells')}"),
+        ("true-obstacle cells plans may cross", _fmt(d.get("planner_cells_in_obstacles"))),
         ("AGVD min clearance [m]", _fmt(g("agvd_min_clearance_m"), ".4f")),
         ("AGVD Betti (b0, b1)", str(tuple(d.get("agvd_betti") or ()))),
         ("AGVD loops match obstacles", _fmt(d.get("agvd_topology_ok"))),

@@ -114,6 +114,7 @@ def evaluate_map(obstacles: np.ndarray, agvd: np.ndarray, truth: GroundTruth | O
         planning_method=method,
         planning_points=counts.points,
         planning_points_in_obstacles=counts.points_in_obstacles,
+        planner_cells_in_obstacles=_exposed(planner_obj, truth),
         nees=_nees(log),
         **_area_metrics(seg, truth),
         passages=passages,
@@ -149,6 +150,14 @@ def _agvd_metrics(mask: np.ndarray, truth: GroundTruth) -> dict[str, Any]:
         "agvd_loops": loops,
         "agvd_topology_ok": bool(betti[0] == _free_regions_with(mask, truth) and loops_ok),
     }
+
+
+def _exposed(planner: Planner | None, truth: GroundTruth) -> int | None:
+    """True occupied cells among the planner's ``safe_cells`` (None without them)."""
+    safe = getattr(planner, "safe_cells", None)
+    if safe is None:
+        return None
+    return int(np.count_nonzero(bool_mask(safe, "safe_cells", truth.grid.shape) & truth.occupied))
 
 
 def _area_metrics(seg: np.ndarray, truth: GroundTruth) -> dict[str, Any]:

@@ -108,6 +108,10 @@ class Evaluation:
     planning_method : str
         The planner used: ``"swarmtopo.topomap"``, the class name of another planner object, or
         ``"none"``.
+    planner_cells_in_obstacles : int or None
+        True occupied cells among the planner's ``safe_cells`` (:attr:`swarmtopo.topomap.TopoMap.safe_cells`:
+        the cells its plans may cross away from their ends): where a plan could enter a true
+        obstacle, whatever the start/goal pairs drawn. None for a planner without ``safe_cells``.
     planning_points, planning_points_in_obstacles : int
         Points of the planned paths (their waypoints and points every half cell along their
         segments, without the straight joins to the start and goal) and those in a true occupied
@@ -156,6 +160,7 @@ class Evaluation:
     passages: tuple[Passage, ...] = field(default=())
     planning_points: int = 0
     planning_points_in_obstacles: int = 0
+    planner_cells_in_obstacles: int | None = None
     narrowest_passage_m: float = math.nan
     narrowest_passage_crossed: bool | None = None
     keepout_iou: tuple[float, ...] = ()
@@ -197,6 +202,7 @@ class Evaluation:
             "planning_method": self.planning_method,
             "planning_points": self.planning_points,
             "planning_points_in_obstacles": self.planning_points_in_obstacles,
+            "planner_cells_in_obstacles": self.planner_cells_in_obstacles,
             "nees": None if self.nees is None else _num(self.nees),
             "free_as_obstacle_fraction": _num(self.free_as_obstacle_fraction),
             "obstacle_as_free_fraction": _num(self.obstacle_as_free_fraction),

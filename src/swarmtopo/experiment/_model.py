@@ -19,7 +19,7 @@ RUN_COLUMNS: tuple[str, ...] = (
     "agvd_min_clearance_m", "agvd_b0", "agvd_b1", "agvd_topology_ok",
     "planning_success", "planning_safe", "planning_method", "nees",
     "free_as_obstacle_fraction", "obstacle_as_free_fraction", "narrowest_passage_m", "narrowest_passage_crossed",
-    "planning_points_in_obstacles", "verdict", "n_obstacles_confidence", "free_area_m2", "robot_m_per_m2",
+    "planning_points_in_obstacles", "planner_cells_in_obstacles", "verdict", "n_obstacles_confidence", "free_area_m2", "robot_m_per_m2",
     "paper_like", "delta_opt", "records", "time_simulate_s", "time_build_s", "time_evaluate_s", "time_total_s", "error",
 )
 #: The columns that depend on the machine (wall-clock seconds), not on the seeds.

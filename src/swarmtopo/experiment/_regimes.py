@@ -44,6 +44,7 @@ REGIME_GROUP_KEYS: tuple[str, ...] = (
     *(f"{r}{s}" for r in _RATES for s in ("", "_rate", "_low", "_high")),
     "mean_iou_correct", "iou_runs", "mean_keepout_iou_correct", "roadmap_cells_in_obstacles", "runs_with_roadmap_in_obstacles",
     "path_points_in_obstacles", "runs_with_path_points_in_obstacles",
+    "planner_cells_in_obstacles", "runs_with_planner_cells_in_obstacles",
 )
 
 
@@ -132,7 +133,8 @@ def _group(name: str, rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     keep = [v for v in keep if math.isfinite(v)]
     g["mean_keepout_iou_correct"] = sum(keep) / len(keep) if keep else math.nan
     for key, col in (("roadmap_cells_in_obstacles", "agvd_cells_in_obstacles"),
-                     ("path_points_in_obstacles", "planning_points_in_obstacles")):
+                     ("path_points_in_obstacles", "planning_points_in_obstacles"),
+                     ("planner_cells_in_obstacles", "planner_cells_in_obstacles")):
         amounts = [_number(r.get(col)) for r in rows]
         g[key] = int(sum(v for v in amounts if math.isfinite(v)))
         g[f"runs_with_{key}"] = sum(1 for v in amounts if math.isfinite(v) and v > 0)

@@ -76,7 +76,10 @@ _REGIME_LEGEND = (
     "hold the estimates and on which the roadmap is built; *roadmap cells "
     "in obstacles*: AGVD cells inside true obstacles, summed over the runs (runs with any in "
     "parentheses); *path points in obstacles*: points of the planned paths (waypoints and every half "
-    "cell along them) inside true obstacles, summed (runs with any); *pairs planned*: the mean over the "
+    "cell along them) inside true obstacles, summed (runs with any); *cells plans may cross in "
+    "obstacles*: true-obstacle cells among the cells the planner's paths may cross away from their ends "
+    "(free and clear of the margin: the roadmap's and the connectors'), whatever pairs are drawn, summed "
+    "(runs with any); *pairs planned*: the mean over the "
     "runs of the fraction of random start/goal pairs in true free space that planned on the roadmap (it "
     "refuses a start or goal in unknown space). *Coverage*: robots x duration x "
     f"speed per m^2 of free area; paper-like: at least {PAPER_LIKE_COVERAGE:g} robot-m/m^2 (50 robots "
@@ -95,7 +98,8 @@ def _rate_cell(g: Mapping[str, Any], key: str) -> str:
 def regime_table(groups: Sequence[Mapping[str, Any]]) -> str:
     """The Markdown table of the regime report (the groups of :func:`regime_groups`)."""
     head = ["runs", "group", "N_O correct", "confident & wrong", "uncertain", "confident", "mean IoU (N_O correct)",
-            "keep-out IoU", "roadmap cells in obstacles", "path points in obstacles", "pairs planned"]
+            "keep-out IoU", "roadmap cells in obstacles", "path points in obstacles",
+            "cells plans may cross in obstacles", "pairs planned"]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
     for g in groups:
         err = f" ({g['errors']} error{'s' if g['errors'] != 1 else ''})" if g["errors"] else ""
@@ -105,6 +109,7 @@ def regime_table(groups: Sequence[Mapping[str, Any]]) -> str:
             _md(g["mean_keepout_iou_correct"]) if g["iou_runs"] else "–",
             f"{g['roadmap_cells_in_obstacles']} ({g['runs_with_roadmap_cells_in_obstacles']})",
             f"{g['path_points_in_obstacles']} ({g['runs_with_path_points_in_obstacles']})",
+            f"{g['planner_cells_in_obstacles']} ({g['runs_with_planner_cells_in_obstacles']})",
             _md(g["planning_success"], ".2f") if g["planning_runs"] else "–"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)

@@ -31,7 +31,7 @@ _EVALUATION_COLUMNS = ("true_obstacles", "n_obstacles", "count_correct", "map_co
                        "agvd_cells_in_obstacles", "agvd_min_clearance_m", "agvd_topology_ok", "planning_success",
                        "planning_safe", "planning_method", "nees", "free_as_obstacle_fraction",
                        "obstacle_as_free_fraction", "narrowest_passage_m", "narrowest_passage_crossed",
-                       "planning_points_in_obstacles")
+                       "planning_points_in_obstacles", "planner_cells_in_obstacles")
 
 
 def _nan_row(spec: RunSpec) -> dict[str, Any]:

@@ -235,6 +235,15 @@ class TopoMap:
         ``clearance_margin_m`` (an evidence build's ``sigma_eff``; 0 if none)."""
         return float(self.graph.graph.get("clearance_margin_m", 0.0))
 
+    @property
+    def safe_cells(self) -> np.ndarray:
+        """(ny, nx) bool: the cells plans move through away from their two ends: free cells whose
+        centre clears the blocked cells by more than :attr:`margin` (and keeps the robot radius).
+        The roadmap's cells are among them; a connector leaves them only on its lead-in from an
+        end that lies within the margin."""
+        cells: np.ndarray = self._safe_space().free.copy()
+        return cells
+
     def _free_space(self) -> FreeSpace:
         """Grid moves for planning: through free cells whose centre has at least the robot radius."""
         if self._free is None:
