@@ -30,16 +30,9 @@ import argparse
 import numpy as np
 from _timing import time_call  # beside this script
 
+from swarmtopo import probability as prob
 from swarmtopo.confidence import ConfidenceParams, bootstrap_features, hidden_obstacles
 from swarmtopo.domain import domain_grid, load_domain
-from swarmtopo.probability import (
-    blur_sigma,
-    coverage_map,
-    path_segments,
-    probability_map,
-    rescale_score,
-    robot_score_tiles,
-)
 from swarmtopo.probability._kernels import SERIES_RHO
 from swarmtopo.probability._records import accumulate_score, prepare_records
 from swarmtopo.segmentation import segment_features, segment_obstacles
@@ -60,27 +53,27 @@ def main() -> None:
     params = ConfidenceParams(n_bootstrap=args.bootstrap)
     r = args.repeat
     # warm-up: load the compiled kernels once
-    probability_map(log.mean[:50], log.cov[:50], grid)
-    robot_score_tiles(log.mean[:50], log.cov[:50], log.robot[:50], grid)
+    prob.probability_map(log.mean[:50], log.cov[:50], grid)
+    prob.robot_score_tiles(log.mean[:50], log.cov[:50], log.robot[:50], grid)
 
     def eq2_map(series_rho: float) -> object:
         """probability_map's work (records, score, rescale) with a choice of cell integrals."""
         rec = prepare_records(log.mean, log.cov, grid, support_sigmas=6.0, truncate=True)
         score = np.zeros(grid.shape)
         accumulate_score(rec, np.arange(len(log)), score, series_rho=series_rho)
-        return rescale_score(score)
+        return prob.rescale_score(score)
 
     t = {}
-    t["probability map"], pmap = time_call(repeat=r, fn=lambda: probability_map(log.mean, log.cov, grid))
+    t["probability map"], pmap = time_call(repeat=r, fn=lambda: prob.probability_map(log.mean, log.cov, grid))
     old_map, (p_old, _) = time_call(repeat=r, fn=lambda: eq2_map(0.0))
     new_map, (p_new, _) = time_call(repeat=r, fn=lambda: eq2_map(SERIES_RHO))
     assert np.allclose(p_old, pmap.p_free, rtol=0, atol=1e-12) and np.array_equal(p_new, pmap.p_free)
     t["persistent homology"], bc = time_call(repeat=r, fn=lambda: persistent_homology(pmap.p_free))
     t["segmentation"], seg = time_call(repeat=r, fn=lambda: segment_obstacles(pmap.p_free, alpha=bc.alpha_opt))
-    t["score tiles"], tiles = time_call(repeat=r, fn=lambda: robot_score_tiles(log.mean, log.cov, log.robot, grid))
+    t["score tiles"], tiles = time_call(repeat=r, fn=lambda: prob.robot_score_tiles(log.mean, log.cov, log.robot, grid))
     score = tiles.total()
-    p, scale = rescale_score(score)
-    t["coverage"], cov = time_call(repeat=r, fn=lambda: coverage_map(score, log.mean, log.cov, log.robot, log.t, grid))
+    p, scale = prob.rescale_score(score)
+    t["coverage"], cov = time_call(repeat=r, fn=lambda: prob.coverage_map(score, log.mean, log.cov, log.robot, log.t, grid))
     t["barcode with cells"], bcl = time_call(repeat=r, fn=lambda: persistent_homology(p, locations=True))
     t["bootstrap"], boot = time_call(repeat=r, fn=lambda: bootstrap_features(
         tiles, p, bcl, sigma_eff_cells=cov.sigma_eff_m / grid.resolution, params=params, n_threads=args.threads))
@@ -89,17 +82,17 @@ def main() -> None:
         width_m=params.smallest_obstacle_m, scale=float(scale), C=pmap.C, sigma_p=boot.sigma_p, pi_star=boot.pi_star,
         confidence=params.confidence, risk=params.risk))
     # the default kernel integrates path segments: as many records, wider (the path's spread)
-    paths = path_segments(log.mean, log.cov, log.robot, log.t, max_gap_s=2.0)
+    paths = prob.path_segments(log.mean, log.cov, log.robot, log.t, max_gap_s=2.0)
 
     def features(shape_sigma_m: float | None) -> object:
         """The evidence build's segmentation, with the path segments' blur (and the records' for the estimate)."""
         return segment_features(p, boot.features, score=score, coverage=cov.coverage,
-                                sigma_eff_m=blur_sigma(paths.cov, grid.resolution), grid=grid,
+                                sigma_eff_m=prob.blur_sigma(paths.cov, grid.resolution), grid=grid,
                                 shape_sigma_m=shape_sigma_m)
 
     keep_only, _ = time_call(repeat=r, fn=lambda: features(None))
-    t["feature segmentation"], _ = time_call(repeat=r, fn=lambda: features(blur_sigma(log.cov, grid.resolution)))
-    seg_tiles, _ = time_call(repeat=r, fn=lambda: robot_score_tiles(paths.mean, paths.cov, paths.robot, grid))
+    t["feature segmentation"], _ = time_call(repeat=r, fn=lambda: features(prob.blur_sigma(log.cov, grid.resolution)))
+    seg_tiles, _ = time_call(repeat=r, fn=lambda: prob.robot_score_tiles(paths.mean, paths.cov, paths.robot, grid))
     # opt-in (--thinnest-obstacle): the same scan with bars half the width thick, at 8 orientations
     bars, _ = time_call(repeat=r, fn=lambda: hidden_obstacles(
         score, seg.state == 0, seg.state == 1, resolution=grid.resolution, sigma_eff_m=cov.sigma_eff_m,
