@@ -143,7 +143,7 @@ def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, sco
        inside true obstacles from 719 to 449 and the planned-path points inside them from 32,736
        to 19,468.)
     5. *Two shapes.* The keep-out shape (``labels``) is fitted with the blur `sigma_eff_m`, for
-       path segments ``2 sigma^2 + d^2 / 12`` with ``d`` the step: the segment's spread along
+       path segments ``sigma_eff^2 = 2 sigma^2 + d^2 / 12`` with ``d`` the step: the segment's spread along
        the path counted as blur across the edge, the worst orientation. But a segment's spread
        follows the robot's path (its true positions between the two records), so against the
        true edge the score is blurred only by the records' error and their kernel,
