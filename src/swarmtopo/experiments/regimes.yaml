@@ -12,7 +12,7 @@ description: >-
   seeds 0-99 (--seeds 0:100). The verdict is asked to resolve the generator's smallest obstacles
   (smallest_obstacle 0.2 m). The README reports held-out seeds 13000-13199, run once with version
   0.10's code (version 0.9's count, verdict and roadmap, with best-estimate shapes), then seeds
-  14000-14199 with the same build and the planner-exposure column, seeds
+  14000-14199 and 15000-15199 with the same build and the planner-exposure column, seeds
   12000-12199, run once with version 0.9's code, and seeds 11000-11199, run once with version
   0.8's code (the same model: version 0.9 computes the cell integrals faster, to the same
   values). Seeds 10000-10199 were held out for version 0.8 before the path-segment kernel (run
