@@ -99,6 +99,11 @@ def _true(v: Any) -> bool:
     return v is True or v == "true"
 
 
+def _finite(values: Iterable[Any]) -> list[float]:
+    """The finite numbers among `values` (:func:`_number` of each)."""
+    return [x for x in map(_number, values) if math.isfinite(x)]
+
+
 def _number(v: Any) -> float:
     """`v` as a float (CSV text or a value), NaN when missing or not a number."""
     if v is None or isinstance(v, bool) or v == "":
@@ -125,12 +130,11 @@ def _group(name: str, rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         k = sum(values)
         lo, hi = wilson_interval(k, n)
         g.update({key: k, f"{key}_rate": k / n if n else math.nan, f"{key}_low": lo, f"{key}_high": hi})
-    ious = [_number(r.get("mean_iou")) for r, c in zip(rows, correct) if c]
-    ious = [v for v in ious if math.isfinite(v)]
+    ious = _finite(r.get("mean_iou") for r, c in zip(rows, correct) if c)
     g["mean_iou_correct"] = sum(ious) / len(ious) if ious else math.nan
     g["iou_runs"] = len(ious)
-    keep = [_number(r.get("mean_keepout_iou", r.get("mean_iou"))) for r, c in zip(rows, correct) if c]
-    keep = [v for v in keep if math.isfinite(v)]
+    # rows of older sweeps have no keep-out IoU: their only shapes were the keep-out ones
+    keep = _finite(r.get("mean_keepout_iou", r.get("mean_iou")) for r, c in zip(rows, correct) if c)
     g["mean_keepout_iou_correct"] = sum(keep) / len(keep) if keep else math.nan
     for key, col in (("roadmap_cells_in_obstacles", "agvd_cells_in_obstacles"),
                      ("path_points_in_obstacles", "planning_points_in_obstacles"),
@@ -138,8 +142,7 @@ def _group(name: str, rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         amounts = [_number(r.get(col)) for r in rows]
         g[key] = int(sum(v for v in amounts if math.isfinite(v)))
         g[f"runs_with_{key}"] = sum(1 for v in amounts if math.isfinite(v) and v > 0)
-    planned = [_number(r.get("planning_success")) for r in rows]
-    planned = [v for v in planned if math.isfinite(v)]
+    planned = _finite(r.get("planning_success") for r in rows)
     g["planning_success"] = sum(planned) / len(planned) if planned else math.nan
     g["planning_runs"] = len(planned)
     return g

@@ -158,12 +158,18 @@ def _obstacle_table(summary: Mapping[str, Any]) -> str:
     obstacles = summary.get("obstacles") or []
     if not obstacles:
         return "<div><h3>Obstacles</h3><p class=muted>No obstacle was segmented.</p></div>"
-    best = any("estimate_area_m2" in o for o in obstacles)
-    rows = [(esc(o.get("label")), f"{float(o['centroid'][0]):.3f}, {float(o['centroid'][1]):.3f}",
-             *((f"{float(o['estimate_area_m2']):.4f}" if "estimate_area_m2" in o else "–",) if best else ()),
-             f"{float(o.get('area_m2', 0.0)):.4f}", esc(fmt_value(o.get("confidence")))) for o in obstacles]
-    areas = ("area, best estimate [m²]", "area, keep-out [m²]") if best else ("area [m²]",)
-    return _table("Obstacles", ("label", "centroid x, y [m]", *areas, "confidence"), rows)
+    best = any("estimate_area_m2" in o for o in obstacles)  # evidence builds: both areas
+
+    def areas(o: Mapping[str, Any]) -> tuple[str, ...]:
+        keep = f"{float(o.get('area_m2', 0.0)):.4f}"
+        if not best:
+            return (keep,)
+        return (f"{float(o['estimate_area_m2']):.4f}" if "estimate_area_m2" in o else "–", keep)
+
+    rows = [(esc(o.get("label")), f"{float(o['centroid'][0]):.3f}, {float(o['centroid'][1]):.3f}", *areas(o),
+             esc(fmt_value(o.get("confidence")))) for o in obstacles]
+    heads = ("area, best estimate [m²]", "area, keep-out [m²]") if best else ("area [m²]",)
+    return _table("Obstacles", ("label", "centroid x, y [m]", *heads, "confidence"), rows)
 
 
 def _unknown_table(summary: Mapping[str, Any]) -> str:

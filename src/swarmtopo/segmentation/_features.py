@@ -26,7 +26,7 @@ from ..errors import ParameterError
 from ..grid import Grid
 from ..topology import TopologyParams, filtration_values
 from ._cores import Cores, FeatureLike, feature_cores, wall_cores
-from ._grow import grow_to_edge, ring_stats
+from ._grow import grow_to_edge, nearest_core, ring_stats
 from ._model import OBSTACLE, UNKNOWN, WALL, Segmentation, UnknownRegion
 from ._threshold import obstacle_boundary
 
@@ -165,8 +165,8 @@ def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, sco
     (1, (0,), [0, 1])
     """
     values, sc, cov, sigma, lv = _check(p_free, score, coverage, sigma_eff_m, grid, level, delta_min, delta_max)
-    shape_sigma = sigma if shape_sigma_m is None else check_number(shape_sigma_m, "shape_sigma_m", low=0.0,
-                                                                   low_open=True)
+    shape_sigma = None if shape_sigma_m is None else check_number(shape_sigma_m, "shape_sigma_m", low=0.0,
+                                                                  low_open=True)
     feats = _check_features(features, grid)
     h = grid.resolution
     smooth = smoothed_score(sc, SMOOTH_SIGMAS * sigma / h)
@@ -188,16 +188,19 @@ def segment_features(p_free: np.ndarray, features: Sequence[FeatureLike], *, sco
     lam = np.concatenate([lam_f[ok_f], lam_w[ok_w], lam_c[ok_c]])
     index = np.arange(lam.size)
 
+    ids = growing.astype(np.int32)
+    near = nearest_core(ids) if (ids != 0).any() else None  # shared by both growths
+
     def grown_with(blur_m: float) -> np.ndarray:
         """The regions grown with the fit's blur `blur_m` (the smoothed score's, metres)."""
-        return grow_to_edge(growing.astype(np.int32), lam, cov, smooth, ring_cells=ring, quantile=RING_QUANTILE,
+        return grow_to_edge(ids, lam, cov, smooth, ring_cells=ring, quantile=RING_QUANTILE,
                             reach_cells=REACH_SIGMAS * sigma / h, avoid=avoid,
                             interior=(index < n_f) | (index >= n_f + n_w), iterations=GROW_PASSES,
-                            sigma_cells=blur_m / h)
+                            sigma_cells=blur_m / h, nearest=near)
 
     grown = grown_with(BLUR_SMOOTHED * sigma)
     # the records' blur and the smoothing add in quadrature
-    estimate = None if shape_sigma_m is None else grown_with(math.hypot(shape_sigma, SMOOTH_SIGMAS * sigma))
+    estimate = None if shape_sigma is None else grown_with(math.hypot(shape_sigma, SMOOTH_SIGMAS * sigma))
     owners = np.asarray(cores.owner, dtype=np.int64)[ok_f]
     held = grown > n_f + n_w
     grown = np.where(held, 0, grown)

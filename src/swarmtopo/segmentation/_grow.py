@@ -224,17 +224,19 @@ def fit_thresholds(ids: np.ndarray, lam: np.ndarray, smooth: np.ndarray, *, sigm
 
 def grow_to_edge(ids: np.ndarray, lam: np.ndarray, coverage: np.ndarray, smooth: np.ndarray, *, ring_cells: float,
                  quantile: float | None, reach_cells: float, avoid: np.ndarray, interior: np.ndarray,
-                 iterations: int, sigma_cells: float) -> np.ndarray:
+                 iterations: int, sigma_cells: float,
+                 nearest: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """:func:`grow` from the cores to the :func:`fit_thresholds`, then again with ``lam_ring`` read
     on the ring of the grown regions.
 
     The first ``lam_ring`` (`lam`, on the cores' rings) is low when a core lies deep inside its
     edge, because the ring then lies in the blur; each pass moves the ring out to the grown edge,
-    up to `iterations` passes or until nothing changes. `sigma_cells` is the map's blur, cells.
+    up to `iterations` passes or until nothing changes. `sigma_cells` is the map's blur, cells;
+    `nearest` is :func:`nearest_core` of `ids`, when already computed.
     """
     if not (ids != 0).any():
         return ids.astype(np.int32, copy=True)
-    near = nearest_core(ids)
+    near = nearest_core(ids) if nearest is None else nearest
 
     def once(levels: np.ndarray) -> np.ndarray:
         thr = fit_thresholds(ids, levels, smooth, sigma_cells=sigma_cells, reach_cells=reach_cells, avoid=avoid,
