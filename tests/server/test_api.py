@@ -77,6 +77,34 @@ def test_csv_uploads_and_the_readers_messages(app_client, log):
     assert service.store.count() == 6
 
 
+def test_csv_uploads_are_parsed_in_memory(app_client, log, tmp_path, monkeypatch):
+    """No temporary folder and file per upload (there was one before 0.11: a file system write per
+    batch), and a header error names the upload, not a file."""
+    import tempfile
+
+    client, _ = app_client
+    made = []
+    real = tempfile.mkdtemp
+
+    def spy(*args, **kwargs):
+        path = real(*args, **kwargs)
+        made.append(path)
+        return path
+
+    monkeypatch.setattr(tempfile, "mkdtemp", spy)
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
+    (tmp_path / "tmp").mkdir()
+    rows = records(log, range(3))
+    header = "robot,seq,t,x,y,var_x,cov_xy,var_y"
+    body = "\n".join([header, *(",".join(str(r[c]) for c in header.split(",")) for r in rows)]) + "\n"
+    assert client.post("/v1/records", content=body, headers={"Content-Type": "text/csv", **auth()}).status_code == 200
+    r = client.post("/v1/records", content="robot,seq,t,x,y\n0,0,0,1,1\n", headers={"Content-Type": "text/csv", **auth()})
+    assert r.status_code == 400
+    assert r.json()["error"].startswith("POST /v1/records: line 1: missing required column(s) var_x, cov_xy, var_y")
+    assert list((tmp_path / "tmp").iterdir()) == []
+    assert not [p for p in made if "upload" in p]  # the map's own writes may stage elsewhere; uploads do not
+
+
 @pytest.mark.parametrize(("body", "match"), [
     ([{"robot": 0, "seq": 0, "t": 0.0, "x": 0.5, "y": 0.5, "var_x": 1e-4, "cov_xy": 0.0}], "missing required field var_y"),
     ([{"robot": 0, "seq": 0, "t": 0.0, "x": "a", "y": 0.5, "var_x": 1e-4, "cov_xy": 0.0, "var_y": 1e-4}],

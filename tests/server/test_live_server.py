@@ -19,7 +19,7 @@ from conftest import TOKEN, records
 from swarmtopo.logs import write_log
 from swarmtopo.server import RecordStore
 
-httpx = pytest.importorskip("httpx")
+httpx = pytest.importorskip("httpx2")
 
 
 
@@ -93,6 +93,39 @@ def _post(server: Server, rows: list[dict]) -> httpx.Response:
                       headers={"Authorization": f"Bearer {TOKEN}", "Content-Type": "application/json"})
 
 
+def _children(pid: int) -> list[int]:
+    """The pids of the processes whose parent is `pid` (Linux /proc)."""
+    if not Path("/proc").is_dir():
+        pytest.skip("needs /proc")
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _wait_gone(pids: list[int], timeout: float) -> None:
+    """Wait (bounded) until every process of `pids` has ended (gone, or a zombie nobody reaped)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        alive = []
+        for pid in pids:
+            try:
+                state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+            except OSError:
+                continue
+            if state != "Z":
+                alive.append(pid)
+        if not alive:
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"processes {alive} outlived the server killed with -9")
+
+
 def test_replay_cli_then_kill_9_and_restart(server, log, tmp_path):
     path = tmp_path / "log.csv"
     write_log(log, path)
@@ -103,7 +136,10 @@ def test_replay_cli_then_kill_9_and_restart(server, log, tmp_path):
     assert f"{len(log)} accepted" in done.stdout
     server.wait_map(len(log))
     summary = httpx.get(server.url + "/v1/map", timeout=10.0).json()
+    refresher = _children(server.proc.pid)
+    assert refresher, "the map's refresher runs in a process of its own"
     server.kill()
+    _wait_gone(refresher, timeout=20.0)  # the refresher ends with the server, not left behind
     keys = RecordStore(server.db).keys()
     assert len(keys) == len(log)
     server.start()
@@ -112,6 +148,12 @@ def test_replay_cli_then_kill_9_and_restart(server, log, tmp_path):
     again = httpx.get(server.url + "/v1/map", timeout=10.0).json()
     for key in ("n_obstacles", "barcode", "verdict", "agvd", "grid"):
         assert again[key] == summary[key], key
+    # a second server on the same database is refused in one line (exit 2), the first one serves on
+    second = subprocess.run([sys.executable, "-m", "swarmtopo", "serve", "square-3", "--db", str(server.db),
+                             "--port", str(_free_port())], capture_output=True, text=True, timeout=120)
+    assert second.returncode == 2 and "Traceback" not in second.stderr
+    assert second.stderr.count("\n") == 1 and "no other server is using" in second.stderr, second.stderr
+    assert httpx.get(server.url + "/v1/health", timeout=5.0).status_code == 200
     # a replay resent adds nothing
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0 and "0 accepted" in done.stdout

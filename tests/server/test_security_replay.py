@@ -88,7 +88,7 @@ def test_replay_into_a_test_client(tmp_path, domain, params, log):
 
 def test_replay_waits_as_told_after_429_and_resends():
     """Against a fake server: two 429 answers with Retry-After, then 200; the same body each time."""
-    import httpx
+    import httpx2 as httpx
 
     bodies: list[bytes] = []
 

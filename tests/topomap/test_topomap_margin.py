@@ -143,3 +143,71 @@ def test_safe_cells_are_the_free_cells_clear_of_the_margin(rooms):
     np.testing.assert_array_equal(rooms[0.0].safe_cells, ~blocked)
     safe[0, 0] = not safe[0, 0]  # a copy: the planner's own cells do not change
     assert tm.safe_cells[0, 0] != safe[0, 0]
+
+
+def _room_with_block():
+    """A 1 m x 1 m room (walls one cell thick) with a 40 cm x 40 cm block in its middle."""
+    n = 100
+    occ = np.zeros((n, n), dtype=bool)
+    occ[[0, -1], :] = True
+    occ[:, [0, -1]] = True
+    occ[30:70, 30:70] = True
+    return occ, Grid(H, (0.0, 0.0), (n, n))
+
+
+def _cheapest(free: FreeSpace, source: int, target: int) -> list[int]:
+    from scipy.sparse.csgraph import dijkstra
+
+    from swarmtopo.topomap._roadmap import follow
+
+    _, pred = dijkstra(free.csgraph, directed=False, indices=target, return_predecessors=True)
+    return follow(pred, source)
+
+
+def test_connector_moves_weigh_length_times_the_mean_cost_of_their_cells():
+    """Each move's weight against its length (h or h sqrt 2) times the cost of its two cells,
+    computed here from shapely's exact clearance of the cell centres."""
+    from swarmtopo.topomap._roadmap import margin_cost
+
+    occ, grid = _room_with_block()
+    xc, yc = grid.centers()
+    exact = _exact(np.column_stack([xc.ravel(), yc.ravel()]), occ, grid)
+    ref = np.where(exact > MARGIN, 1.0 + MARGIN / np.maximum(exact - MARGIN, 1e-300), 1.0)
+    blocked = occ | (exact.reshape(occ.shape) <= MARGIN)
+    free = FreeSpace(blocked, grid, cost=margin_cost(exact.reshape(occ.shape), MARGIN))
+    plain = FreeSpace(blocked, grid)
+    g, g0 = free.csgraph.tocoo(), plain.csgraph.tocoo()
+    assert np.array_equal(g.row, g0.row) and np.array_equal(g.col, g0.col)  # the same moves
+    assert set(np.round(g0.data / H, 9)) == {1.0, round(np.sqrt(2.0), 9)}
+    np.testing.assert_allclose(g.data, g0.data * 0.5 * (ref[g.row] + ref[g.col]), rtol=1e-9)
+    assert np.array_equal(free.component, plain.component)
+
+
+def test_cheapest_connectors_keep_clear_of_the_margin_where_they_can():
+    """Around a block, the shortest grid path hugs the margin's edge; the path over the margin
+    cost is longer, keeps more clearance everywhere, and is the cheaper of the two by the cost
+    integrated here from shapely's clearance (so the search did minimise it)."""
+    from swarmtopo.topomap._roadmap import margin_cost
+
+    occ, grid = _room_with_block()
+    xc, yc = grid.centers()
+    exact = _exact(np.column_stack([xc.ravel(), yc.ravel()]), occ, grid).reshape(occ.shape)
+    blocked = occ | (exact <= MARGIN)
+    weighted = FreeSpace(blocked, grid, cost=margin_cost(exact, MARGIN))
+    plain = FreeSpace(blocked, grid)
+    source, target = 15 * 100 + 50, 85 * 100 + 50  # (0.505, 0.155) and (0.505, 0.855): the block between
+    paths = {name: np.array(_cheapest(fs, source, target)) for name, fs in (("plain", plain), ("weighted", weighted))}
+
+    def integral(cells: np.ndarray) -> tuple[float, float]:
+        pts = np.column_stack([xc.ravel()[cells], yc.ravel()[cells]])
+        c = _exact(pts, occ, grid)
+        f = 1.0 + MARGIN / (c - MARGIN)
+        ds = np.hypot(*np.diff(pts, axis=0).T)
+        return float(ds.sum()), float(np.sum(ds * 0.5 * (f[1:] + f[:-1])))
+
+    (len_p, cost_p), (len_w, cost_w) = integral(paths["plain"]), integral(paths["weighted"])
+    assert len_w > len_p and cost_w < cost_p
+    clr = {k: _exact(np.column_stack([xc.ravel()[v], yc.ravel()[v]]), occ, grid) for k, v in paths.items()}
+    assert clr["plain"].min() - MARGIN < H  # the shortest path runs along the margin's edge
+    # the weighted one keeps its clearance where the room lets it: the gap between block and wall is 0.29 m
+    assert np.median(clr["weighted"]) > np.median(clr["plain"]) + 0.03

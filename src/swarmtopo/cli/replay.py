@@ -33,7 +33,7 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Replay the log; print what the server accepted."""
-    import httpx  # optional dependency (extra "server"): only replay needs an HTTP client
+    import httpx2 as httpx  # optional dependency (extra "server"): only replay needs an HTTP client
 
     from ..logs import read_log  # lazy (as every stage import here)
     from ..server import load_token, replay  # lazy: the server package

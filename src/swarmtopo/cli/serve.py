@@ -46,8 +46,11 @@ def run(args: argparse.Namespace) -> int:
     from ..server import serve  # lazy: FastAPI and uvicorn load only when serving
 
     domain = load_domain(args.domain)
-    logger.warning("serving %s on http://%s:%d/ (records in %s; Ctrl-C stops)", domain.name, args.host, args.port,
-                   args.db)
+
+    def ready() -> None:
+        logger.warning("serving %s on http://%s:%d/ (records in %s; Ctrl-C stops)", domain.name, args.host, args.port,
+                       args.db)
+
     serve(domain, args.db, host=args.host, port=args.port, token_file=args.token_file, read_token=args.read_token,
-          params=build_params(args), rate=args.rate, max_body=args.max_body)
+          params=build_params(args), rate=args.rate, max_body=args.max_body, on_ready=ready)
     return 0

@@ -13,6 +13,8 @@ file, a ROS 2 bag folder (with ``metadata.yaml``), or a ROS 2 ``.db3``/``.mcap``
 whose topics of type ``geometry_msgs/msg/PoseWithCovarianceStamped`` or
 ``nav_msgs/msg/Odometry`` are the robots.
 
+:func:`parse_csv` reads the bytes of a CSV log that is not a file (the server's uploads).
+
 The reader validates everything and raises :class:`~swarmtopo.errors.LogFormatError` naming
 the file, the line (CSV) or robot and record (NPZ), and the rule broken. Writers are atomic.
 
@@ -26,6 +28,7 @@ Private modules: ``_model`` (RobotLog and the validation every format shares), `
 choice of format by path).
 """
 
+from ._csv import parse_csv
 from ._files import read_log, write_log
 from ._frames import MAP_FRAME, Pose2D, StaticTransform, place_robots, read_initial_poses, resolve_frames
 from ._model import REQUIRED_COLUMNS, TRUE_COLUMNS, RobotLog
@@ -41,6 +44,7 @@ __all__ = [
     "RobotLog",
     "StaticTransform",
     "is_bag_path",
+    "parse_csv",
     "place_robots",
     "read_bag",
     "read_initial_poses",

@@ -32,7 +32,7 @@ from ..errors import LogFormatError
 from ._csvfast import parse_block
 from ._model import REQUIRED_COLUMNS, TRUE_COLUMNS, RobotLog, from_columns
 
-__all__ = ["read_csv", "write_csv"]
+__all__ = ["parse_csv", "read_csv", "write_csv"]
 
 _META_PREFIX = "swarmtopo "
 _INTEGER = re.compile(r"[+-]?[0-9]+")
@@ -51,7 +51,12 @@ class _Table:
 
 def read_csv(path: Path) -> RobotLog:
     """Read and validate a CSV log (messages name the file and line)."""
-    data = read_bytes(path, limit=MAX_LOG_BYTES, what="robot log", error=LogFormatError)
+    return parse_csv(read_bytes(path, limit=MAX_LOG_BYTES, what="robot log", error=LogFormatError), path)
+
+
+def parse_csv(data: bytes, path: str | Path) -> RobotLog:
+    """Parse and validate the bytes of a CSV log; `path` names their source in messages (a file,
+    or ``POST /v1/records`` for an upload) and becomes the log's ``source``."""
     if data.startswith(b"\xef\xbb\xbf"):  # a leading BOM (Excel) is not part of the header
         data = data[3:]
     head = _head(data, path)
@@ -99,7 +104,7 @@ def _shorten(text: str, limit: int = 200) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def _decode(raw: bytes, path: Path, lineno: int) -> str:
+def _decode(raw: bytes, path: str | Path, lineno: int) -> str:
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError:
@@ -111,7 +116,7 @@ def _split(line: str) -> list[str]:
     return [f.strip() for f in next(csv.reader([line], skipinitialspace=True))]
 
 
-def _head(data: bytes, path: Path) -> tuple[_Table, int] | None:
+def _head(data: bytes, path: str | Path) -> tuple[_Table, int] | None:
     """The metadata comment and the header; where the line after the header starts.
 
     None when a line up to the header holds a carriage return (read it again with universal
@@ -147,7 +152,7 @@ def _head(data: bytes, path: Path) -> tuple[_Table, int] | None:
     return table, min(pos, len(data))
 
 
-def _metadata(raw: str, path: Path, lineno: int) -> dict[str, Any]:
+def _metadata(raw: str, path: str | Path, lineno: int) -> dict[str, Any]:
     metadata = load_json(raw, path=f"{path}: line {lineno}: metadata comment", error=LogFormatError)
     if not isinstance(metadata, dict):
         raise LogFormatError(f"{path}: line {lineno}: metadata comment: expected a JSON object, "
@@ -165,7 +170,7 @@ class _Body:
         return self.data[self.pos:]
 
 
-def _rows(body: _Body, table: _Table, path: Path) -> None:
+def _rows(body: _Body, table: _Table, path: str | Path) -> None:
     """The data rows of the exact path (comment and blank lines skipped; every line's field count checked)."""
     assert table.header is not None
     n = len(table.header)
@@ -186,7 +191,7 @@ def _rows(body: _Body, table: _Table, path: Path) -> None:
             raise LogFormatError(f"{path}: line {lineno}: expected at most {MAX_RECORDS} records, got more")
 
 
-def _columns(table: _Table, header: list[str], wanted: list[str], path: Path) -> dict[str, np.ndarray]:
+def _columns(table: _Table, header: list[str], wanted: list[str], path: str | Path) -> dict[str, np.ndarray]:
     cols: dict[str, np.ndarray] = {}
     for name in wanted:
         j = header.index(name)
@@ -201,7 +206,7 @@ def _columns(table: _Table, header: list[str], wanted: list[str], path: Path) ->
     return cols
 
 
-def _exact_ids(body: _Body, table: _Table, path: Path) -> np.ndarray:
+def _exact_ids(body: _Body, table: _Table, path: str | Path) -> np.ndarray:
     """The robot column read exactly from the text (for ids at or beyond 2**53, which a float cannot hold)."""
     assert table.header is not None
     if not table.rows:

@@ -25,6 +25,8 @@ from ..errors import ParameterError
 __all__ = ["bivariate_normal_cdf"]
 
 _ZCLAMP = 40.0  # |standardised coordinate| beyond which it is treated as infinite
+#: ``|rho|`` from which Genz's ``bvnu`` takes its asymptotic expansion instead of Gauss-Legendre.
+ASYMPTOTIC_RHO = 0.925
 
 # Gauss-Legendre half-nodes and weights on [-1, 1] (Genz's constants), for n = 6, 12, 20.
 _GL_X = np.array(
@@ -97,7 +99,7 @@ def _bvnu(dh: float, dk: float, r: float) -> float:
     k = dk
     hk = h * k
     bvn = 0.0
-    if ar < 0.925:
+    if ar < ASYMPTOTIC_RHO:
         hs = (h * h + k * k) / 2.0
         asr = math.asin(r) / 2.0
         for i in range(lg):

@@ -35,7 +35,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ._bvn import _GL_N, _GL_W, _GL_X, _SQRT2PI, _TWOPI, _bvnu, _clampz, _gl_index, _phid
+from ._bvn import _GL_N, _GL_W, _GL_X, _SQRT2PI, _TWOPI, ASYMPTOTIC_RHO, _bvnu, _clampz, _gl_index, _phid
 
 __all__ = ["MIN_MASS", "P_CAP", "SERIES_RHO"]
 
@@ -233,7 +233,7 @@ def _gauss_block(
         for i in range(nr):
             for j in range(nc):
                 blk[i, j] = min(1.0, max(0.0, blk[i, j]))
-    elif ar < 0.925:
+    elif ar < ASYMPTOTIC_RHO:
         # F(u, v) = Phi(u) Phi(v) + G(u, v),  G = asr/(2 pi) sum_j w_j exp((sn_j u v - hs)/(1 - sn_j^2))
         g = _gl_index(ar)
         lg = _GL_N[g]

@@ -1,7 +1,7 @@
 """Upload bodies (CSV or JSON, in the log columns with ``robot`` and ``seq``) -> checked columns.
 
-CSV bodies are read by the log reader itself (:func:`~swarmtopo.logs.read_log` on a temporary
-file), so that a malformed line gets the reader's one-line message, naming the line, with the
+CSV bodies are read by the log reader itself (:func:`~swarmtopo.logs.parse_csv` on the body's
+bytes), so that a malformed line gets the reader's one-line message, naming the line, with the
 source ``POST /v1/records`` in place of the file name; the ``seq`` column is read beside it.
 JSON bodies are either a list of record objects,
 ``{"records": [...]}``, or named columns ``{"robot": [...], "t": [...], ...}``. Every message
@@ -12,15 +12,13 @@ from __future__ import annotations
 
 import csv
 import json
-import tempfile
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..errors import LogFormatError
-from ..logs import REQUIRED_COLUMNS, read_log
+from ..logs import REQUIRED_COLUMNS, parse_csv
 
 __all__ = ["SOURCE", "Upload", "parse_body"]
 
@@ -52,20 +50,14 @@ def parse_body(body: bytes, content_type: str) -> Upload:
 
 
 def _csv(text: str) -> Upload:
-    """A CSV body through the log reader itself (a temporary file), plus its ``seq`` column."""
+    """A CSV body through the log reader itself, plus its ``seq`` column."""
     rows = _data_rows(text)
     if rows is None or "seq" not in rows[0][1]:
         header = [] if rows is None else rows[0][1]
         raise LogFormatError(f"{SOURCE}: missing required column(s) seq; expected "
                              f"{','.join(REQUIRED_COLUMNS)},seq, got {','.join(header)}")
     (_, header), data = rows[0], rows[1:]
-    with tempfile.TemporaryDirectory(prefix="swarmtopo-upload-") as tmp:
-        path = Path(tmp) / "upload.csv"
-        path.write_text(text, encoding="utf-8")
-        try:
-            log = read_log(path)
-        except LogFormatError as err:
-            raise LogFormatError(str(err).replace(str(path), SOURCE)) from None
+    log = parse_csv(text.encode("utf-8"), SOURCE)
     j, jr = header.index("seq"), header.index("robot")
     seq = np.empty(len(data))
     robot = np.empty(len(data))

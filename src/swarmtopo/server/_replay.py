@@ -47,7 +47,7 @@ def replay(log: RobotLog, client: Any, *, rate: float = 1.0, batch: int = 1, tok
     Parameters
     ----------
     log : RobotLog
-    client : httpx.Client
+    client : httpx2.Client
         With ``base_url`` the server (a FastAPI ``TestClient`` works too).
     rate : float, keyword-only
         Records per second per robot (default 1); 0 sends as fast as the server answers.
@@ -99,7 +99,7 @@ def _post(client: Any, body: dict[str, Any], headers: dict[str, str], retries: i
             last = f"{type(err).__name__}: {err}"
             sleep(0.5)
             continue
-        except Exception as err:  # (httpx's transport errors are not OSErrors)
+        except Exception as err:  # (httpx2's transport errors are not OSErrors)
             last = f"{type(err).__name__}: {err}"
             sleep(0.5)
             continue

@@ -36,6 +36,7 @@ from ..topomap import TopoMap
 from ._live import live_maps
 from ._parse import SOURCE, parse_body
 from ._security import RateLimiter
+from ._snapshots import SnapshotFolder
 from ._store import COLUMNS, RecordStore
 
 __all__ = ["WORKERS", "MapService", "RateLimited", "Snapshot"]
@@ -114,13 +115,18 @@ def _refresh_loop(domain: Domain, params: BuildParams, metadata: dict[str, Any],
     """The refresher's loop (a thread or a process): batches in, published snapshots out; None stops it.
 
     In its own process (`background`) it runs at a lower priority (nice 10), so that the server's
-    process gets a core for the uploads whenever it needs one.
+    process gets a core for the uploads whenever it needs one, and it ends within a second of
+    the server's process (killed with ``-9``, the server sends no None: the queue's pipe stays
+    open, since this process holds its writing end too, so the loop checks its parent).
     """
+    parent = multiprocessing.parent_process() if background else None
     if background:
         os.nice(10)
     refresher = _Refresher(domain, params, metadata, Path(root))
     while True:
         items = _drain(inbox, 1.0)
+        if not items and parent is not None and not parent.is_alive():
+            return  # the server is gone: nothing more will come, nobody reads the outbox
         stop = any(item is None for item in items)
         try:
             info = refresher.step([item for item in items if item is not None])
@@ -151,10 +157,20 @@ class MapService:
         The log metadata snapshots report.
     worker : {"process", "thread"}, keyword-only
         Where the refresher runs (default ``"process"``).
+    snapshots : str or Path, optional, keyword-only
+        The folder of the published maps (:class:`~swarmtopo.server._snapshots.SnapshotFolder`:
+        locked while the service runs, cleared of a killed server's maps on start, removed by
+        :meth:`close`); default a new temporary folder.
+
+    Raises
+    ------
+    ParameterError
+        `snapshots` is held by another running service, or cannot be written.
     """
 
     def __init__(self, domain: Domain, params: BuildParams, store: RecordStore, *, rate: float = 50.0,
-                 refresh_s: float = 0.05, metadata: dict[str, Any] | None = None, worker: str = "process") -> None:
+                 refresh_s: float = 0.05, metadata: dict[str, Any] | None = None, worker: str = "process",
+                 snapshots: str | Path | None = None) -> None:
         worker = check_choice(worker, "worker", WORKERS)
         self.domain, self.params, self.store = domain, params, store
         self.limiter = RateLimiter(rate)
@@ -164,7 +180,9 @@ class MapService:
         self._per_robot: Counter[int] = Counter()
         self._snapshot: Snapshot | None = None
         self.last_error: str | None = None
-        self._dir = Path(tempfile.mkdtemp(prefix="swarmtopo-serve-"))
+        self._folder = SnapshotFolder(tempfile.mkdtemp(prefix="swarmtopo-serve-") if snapshots is None else snapshots,
+                                      owner=str(store.path))
+        self._dir = self._folder.path
         ctx = multiprocessing.get_context("spawn")
         self._inbox: Any = ctx.Queue() if worker == "process" else queue.Queue()
         self._outbox: Any = ctx.Queue() if worker == "process" else queue.Queue()
@@ -266,4 +284,4 @@ class MapService:
             self._worker.terminate()
         self._listener.join(timeout=5.0)
         self.store.close()
-        shutil.rmtree(self._dir, ignore_errors=True)
+        self._folder.release()

@@ -24,7 +24,12 @@ A request ``start -> goal`` is served in four steps.
    (:func:`~swarmtopo.topomap._roadmap.lead_in`): steepest clearance ascent, each cell clearer
    than the last, until a cell outside the margin; it is refused if the ascent stalls first.
    Ends joined only through the margin (a gap narrower than ``2 m``) are refused like ends in
-   different parts of the free space.
+   different parts of the free space. Past the lead-in the connectors' grid paths are the
+   cheapest, not the shortest: a move costs its length times ``1 + m / (c - m)`` (the mean of
+   its two cells; :func:`~swarmtopo.topomap._roadmap.margin_cost`), ``c`` the clearance of the
+   cell centre and ``c - m`` the clearance the map guarantees, so they keep to the middle of the
+   free space instead of running along the margin's edge, where a vertex that the blur cut back
+   reaches furthest. Which ends can be joined does not change.
 3. **Graph search.** The edge containing the attachment vertex is split there (a node when the
    vertex is a node). Edge costs are ``length + W * ∫ ds / c`` (``W = clearance_weight`` in
    metres; ``W = 0`` is the plain length). One path: Dijkstra. ``k`` paths: Yen's k shortest

@@ -20,8 +20,8 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 from ..errors import PlanningError
 from ..grid import Grid
 
-__all__ = ["FreeSpace", "Item", "Point", "Polyline", "Roadmap", "connector", "follow", "lead_in", "reattach",
-           "retract", "splice_lead"]
+__all__ = ["FreeSpace", "Item", "Point", "Polyline", "Roadmap", "connector", "follow", "lead_in", "margin_cost",
+           "reattach", "retract", "splice_lead"]
 
 #: A roadmap item: ``("node", n)`` or ``("edge", (u, v, key), i)`` (vertex ``i`` of the polyline).
 Item = tuple[Any, ...]
@@ -38,21 +38,27 @@ class FreeSpace:
     ----------
     occupied : (ny, nx) ndarray of bool
     grid : Grid
+    cost : (ny, nx) ndarray of float64, optional, keyword-only
+        A cost per metre of each cell (``>= 1`` where free; default 1 everywhere): a move between
+        cells ``a`` and ``b`` weighs its length times ``(cost_a + cost_b) / 2`` in :attr:`csgraph`,
+        so shortest paths over it minimise ``∫ cost ds`` (the trapezoid rule over each move).
+        Connectivity does not depend on it.
     """
 
-    def __init__(self, occupied: np.ndarray, grid: Grid) -> None:
+    def __init__(self, occupied: np.ndarray, grid: Grid, *, cost: np.ndarray | None = None) -> None:
         free = ~np.asarray(occupied, dtype=bool)
         ny, nx = free.shape
         self.grid = grid
         self.free = free
         ids = np.arange(ny * nx, dtype=np.int64).reshape(ny, nx)
         h = grid.resolution
+        per_m = np.ones(ny * nx) if cost is None else np.asarray(cost, dtype=np.float64).ravel()
         rows, cols, w = [], [], []
 
         def add(a: np.ndarray, b: np.ndarray, ok: np.ndarray, length: float) -> None:
             rows.append(a[ok])
             cols.append(b[ok])
-            w.append(np.full(int(ok.sum()), length))
+            w.append(length * 0.5 * (per_m[a[ok]] + per_m[b[ok]]))
 
         add(ids[:, :-1], ids[:, 1:], free[:, :-1] & free[:, 1:], h)
         add(ids[:-1, :], ids[1:, :], free[:-1, :] & free[1:, :], h)
@@ -70,6 +76,45 @@ class FreeSpace:
         g = self.csgraph
         out: np.ndarray = g.indices[g.indptr[cell]:g.indptr[cell + 1]]
         return out
+
+
+def margin_cost(clearance: np.ndarray, margin: float) -> np.ndarray:
+    """The cost per metre of the connectors' cells on a map with a positional-uncertainty margin.
+
+    Parameters
+    ----------
+    clearance : (ny, nx) ndarray of float64
+        Clearance of every cell centre from the blocked cells, metres.
+    margin : float
+        The margin ``m > 0``, metres (the map's ``sigma_eff``).
+
+    Returns
+    -------
+    (ny, nx) ndarray of float64
+        ``1 + m / (c - m)`` where the clearance ``c`` exceeds ``m`` (the safe cells), 1 elsewhere
+        (cells the connectors do not use).
+
+    Notes
+    -----
+    ``c - m`` is the clearance the map guarantees (the lower bound of the roadmap's edges), ``m``
+    its uncertainty: a move whose guaranteed clearance is small beside the uncertainty is dear,
+    one clear of the margin by several ``m`` costs little more than its length. The roadmap's
+    own edge cost ``length + W ∫ ds / c`` has the same form, with the map's uncertainty as
+    ``W``. A shortest grid path over plain lengths runs along the margin's edge, where a
+    vertex of the true obstacle that the blur cut back reaches furthest (on the held-out regime
+    seed 13135 a connector ran 390 cells along it and three of its cells were inside a 57
+    degree vertex); over this cost it keeps to the middle of the free space where it can.
+
+    Examples
+    --------
+    >>> margin_cost(np.array([0.05, 0.15, 0.3]), 0.1).round(3).tolist()
+    [1.0, 3.0, 1.5]
+    """
+    c = np.asarray(clearance, dtype=np.float64)
+    out: np.ndarray = np.ones_like(c)
+    safe = c > margin
+    out[safe] = 1.0 + margin / (c[safe] - margin)
+    return out
 
 
 # --------------------------------------------------------------------------- roadmap

@@ -19,7 +19,7 @@ from ._homotopy import Rays, obstacle_rays
 from ._plan import Connect, PlanResult, plan_paths
 from ._prune import prune as prune_graph
 from ._prune import restrict_clearance
-from ._roadmap import FreeSpace, Roadmap
+from ._roadmap import FreeSpace, Roadmap, margin_cost
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..pipeline import MapResult
@@ -258,8 +258,9 @@ class TopoMap:
         cells by more than :attr:`margin` (the free space itself when there is no margin)."""
         if self._safe is None:
             free = self._free_space()
+            c = self.clearance.centres()
             self._safe = free if self.margin <= 0 else FreeSpace(
-                ~free.free | (self.clearance.centres() <= self.margin), self.grid)
+                ~free.free | (c <= self.margin), self.grid, cost=margin_cost(c, self.margin))
         return self._safe
 
     def _roadmap(self, min_clearance: float) -> Roadmap:
@@ -285,7 +286,8 @@ class TopoMap:
             ``W`` in metres: edge cost ``length + W * ∫ ds / clearance`` (default 0: length).
         connect : {"retract", "shortest"}, optional
             How start and goal join the roadmap: clearance-ascent retraction (default) or the
-            shortest grid path to the nearest roadmap cell.
+            shortest grid path to the nearest roadmap cell (with a :attr:`margin`, the cheapest:
+            see Notes).
         min_clearance : float, optional
             Roadmap edges whose minimum clearance is at most this (metres) are not used
             (default 0: only edges that touch an obstacle are dropped).
@@ -316,7 +318,9 @@ class TopoMap:
         With a positional-uncertainty :attr:`margin` ``m > 0`` (an evidence build's) the
         connectors keep their cell centres more than ``m`` from the blocked cells, as the
         roadmap does, after a lead-in out of the margin from an end that lies within it (a
-        steepest clearance ascent; the end is refused when the ascent stalls first).
+        steepest clearance ascent; the end is refused when the ascent stalls first), and their
+        grid paths minimise ``∫ (1 + m / (c - m)) ds`` rather than the length (``c`` the
+        clearance): they keep to the middle of the free space where they can.
         """
         mc = float(min_clearance)
         if not (mc >= 0 and np.isfinite(mc)):
