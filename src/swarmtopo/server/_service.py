@@ -182,7 +182,6 @@ class MapService:
         self.last_error: str | None = None
         self._folder = SnapshotFolder(tempfile.mkdtemp(prefix="swarmtopo-serve-") if snapshots is None else snapshots,
                                       owner=str(store.path))
-        self._dir = self._folder.path
         ctx = multiprocessing.get_context("spawn")
         self._inbox: Any = ctx.Queue() if worker == "process" else queue.Queue()
         self._outbox: Any = ctx.Queue() if worker == "process" else queue.Queue()
@@ -191,7 +190,7 @@ class MapService:
         if self._accepted:
             self._per_robot.update(Counter(cols["robot"].tolist()))
             self._inbox.put(cols)
-        args = (domain, params, dict(metadata or {}), str(self._dir), self._inbox, self._outbox, refresh_s,
+        args = (domain, params, dict(metadata or {}), str(self._folder.path), self._inbox, self._outbox, refresh_s,
                 worker == "process")
         self._worker: Any = (ctx.Process(target=_refresh_loop, args=args, daemon=True, name="swarmtopo-refresh")
                              if worker == "process" else

@@ -258,9 +258,11 @@ class TopoMap:
         cells by more than :attr:`margin` (the free space itself when there is no margin)."""
         if self._safe is None:
             free = self._free_space()
-            c = self.clearance.centres()
-            self._safe = free if self.margin <= 0 else FreeSpace(
-                ~free.free | (c <= self.margin), self.grid, cost=margin_cost(c, self.margin))
+            if self.margin <= 0:
+                self._safe = free
+            else:
+                c = self.clearance.centres()
+                self._safe = FreeSpace(~free.free | (c <= self.margin), self.grid, cost=margin_cost(c, self.margin))
         return self._safe
 
     def _roadmap(self, min_clearance: float) -> Roadmap:
